@@ -1,5 +1,5 @@
 add_executable(quadsim_bench bench_closed_loop.cpp)
-target_link_libraries(quadsim_bench PRIVATE quadsim::cli benchmark::benchmark_main)
+target_link_libraries(quadsim_bench PRIVATE quadsim::cli benchmark::benchmark)
 
 # The paper scenario's closed loop written by hand (bench/handwritten/): the reference
 # the engine's speed is measured against. Nothing of the engine, the same Boost.Odeint
@@ -17,7 +17,7 @@ quadsim_static_for_executables(handwritten_sundials "${handwritten_sundials_stat
   "SUNDIALS::cvode_shared;SUNDIALS::nvecserial_shared;SUNDIALS::sunmatrixdense_shared;SUNDIALS::sunlinsoldense_shared")
 target_link_libraries(quadsim_handwritten PRIVATE Boost::headers PUBLIC ${handwritten_sundials})
 add_executable(quadsim_bench_handwritten handwritten/bench_handwritten.cpp)
-target_link_libraries(quadsim_bench_handwritten PRIVATE quadsim_handwritten benchmark::benchmark_main)
+target_link_libraries(quadsim_bench_handwritten PRIVATE quadsim_handwritten benchmark::benchmark)
 
 # The two compute the same thing (HandwrittenLoop.*).
 if(QUADSIM_BUILD_TESTS)
@@ -26,3 +26,6 @@ if(QUADSIM_BUILD_TESTS)
   target_link_libraries(test_handwritten_agreement PRIVATE quadsim_handwritten quadsim::engine GTest::gtest_main)
   gtest_discover_tests(test_handwritten_agreement DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 endif()
+
+# What the first touch of a page of memory costs (docs/performance.md §5).
+add_executable(quadsim_page_touch page_touch.cpp)

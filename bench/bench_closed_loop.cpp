@@ -15,6 +15,7 @@
 #include "analysis/metrics.hpp"
 #include "engine/closed_loop.hpp"
 #include "engine/simulation.hpp"
+#include "experiments/common/allocator.hpp"
 #include "experiments/common/config.hpp"
 #include "experiments/common/reporting.hpp"
 #include "io/hdf5_file.hpp"
@@ -241,3 +242,14 @@ BENCHMARK_CAPTURE(BM_PaperSwitching, tanh1e-3_rk4, std::string("rk4"), false)->U
 
 }  // namespace
 }  // namespace quadsim
+
+// The allocator as every quadsim program sets it (docs/performance.md §5), so that the
+// runs here see the memory behaviour of the simulate process they stand for.
+int main(int argc, char** argv) {
+  quadsim::cli::keep_freed_memory();
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

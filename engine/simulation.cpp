@@ -211,14 +211,23 @@ class Recorder {
   }
 
  public:
-  // Room for the samples the tables will hold (a chunk with a sink, else every output
-  // sample), so that recording never moves them: many short runs in a sweep would spend
-  // a tenth of their time there.
-  void reserve(std::size_t samples) {
-    if (options_.sink != nullptr) samples = std::min(samples, options_.chunk_rows);
-    rows_.t.reserve(samples);
-    for (Table* t : {&rows_.state, &rows_.aux_state, &rows_.control, &rows_.surface, &rows_.gain, &rows_.reference})
-      t->data.reserve(samples * t->cols());
+  // Room for the samples the tables will hold (a chunk with a sink, and the samples of
+  // the kept window; else every output sample), so that recording never moves them:
+  // many short runs in a sweep would spend a tenth of their time there, and each page a
+  // growing table moves to is new memory, which costs more to touch than to fill
+  // (docs/performance.md §5).
+  void reserve(const std::vector<double>& grid) {
+    const auto reserve_grid = [](RunResult& r, std::size_t samples) {
+      r.t.reserve(samples);
+      for (Table* t : {&r.state, &r.aux_state, &r.control, &r.surface, &r.gain, &r.reference})
+        t->data.reserve(samples * t->cols());
+    };
+    if (options_.sink == nullptr) {
+      reserve_grid(rows_, grid.size());
+      return;
+    }
+    reserve_grid(rows_, std::min(grid.size(), options_.chunk_rows));
+    reserve_grid(kept_, static_cast<std::size_t>(std::count_if(grid.begin(), grid.end(), [&](double t) { return kept(t); })) + 1);
   }
 
  private:
@@ -261,7 +270,7 @@ RunResult integrate_scenario(const Scenario& scenario, const ClosedLoop& loop, R
                              const RunOptions& options) {
 
   const std::vector<double> grid = output_grid(scenario.t_final, scenario.output_dt);
-  recorder.reserve(grid.size());
+  recorder.reserve(grid);
   const bool sampled = scenario.controller.sample_rate > 0.0;
   if (!integrator_info(scenario.integrator).adaptive && !sampled) recorder.keep_probes(grid.size(), kFixedStepProbes);
   IntegratorOptions opts = scenario.integrator_options;

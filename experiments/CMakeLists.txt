@@ -2,7 +2,7 @@
 
 # What the binaries share: configuration (TOML), reporting, plotting, exit codes.
 quadsim_library(cli common/config.cpp common/reporting.cpp common/plotting.cpp common/sweep_config.cpp common/interrupts.cpp
-  common/progress.cpp)
+  common/progress.cpp common/allocator.cpp)
 target_link_libraries(quadsim_cli PUBLIC quadsim::engine quadsim::io quadsim::analysis CLI11::CLI11
   tomlplusplus::tomlplusplus PRIVATE fmt::fmt)
 # Binaries find their plotting scripts next to them when installed (PREFIX/bin ->

@@ -31,6 +31,7 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include "experiments/common/allocator.hpp"
 #include "experiments/common/interrupts.hpp"
 #include "experiments/common/plotting.hpp"
 #include "integrators/registry.hpp"
@@ -354,6 +355,7 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  quadsim::cli::keep_freed_memory();
   quadsim::cli::install_interrupt_handlers("ivp_testset");
   try {
     return run(argc, argv);

@@ -489,6 +489,11 @@ void ResultsFile::create_appendable(const std::string& dataset_path, ElementType
   const PropListHandle dcpl(check_id(H5Pcreate(H5P_DATASET_CREATE), "H5Pcreate", where));
   check_status(H5Pset_chunk(dcpl.get(), rank, chunk), "H5Pset_chunk", where);
   if (type != ElementType::kString) apply_compression(dcpl.get(), impl_->compression, where);
+  // Uncompressed numbers: no fill value is written into a new chunk, so that a chunk the
+  // appends fill whole goes from the caller's rows to the file without a chunk buffer
+  // (append_rows; docs/performance.md §5). Rows past the extent are never read.
+  if (type != ElementType::kString && (impl_->compression <= 0 || !deflate_available()))
+    check_status(H5Pset_fill_time(dcpl.get(), H5D_FILL_TIME_NEVER), "H5Pset_fill_time", where);
   TypeHandle string_type;
   hid_t file_type = H5T_IEEE_F64LE;
   if (type == ElementType::kInteger) file_type = H5T_STD_I64LE;
@@ -507,7 +512,13 @@ namespace {
 // Grows the dataset by values_count / cols rows and writes memory (of memory_type) there.
 void append_rows(hid_t file, const std::string& dataset_path, const std::string& where, hid_t memory_type,
                  const void* values, std::size_t values_count) {
-  const DatasetHandle dataset(check_id(H5Dopen2(file, dataset_path.c_str(), H5P_DEFAULT), "H5Dopen2", where));
+  // No chunk cache: the dataset is closed again after this one write, which would flush
+  // the cache anyway, and without one HDF5 writes the rows of an uncompressed dataset
+  // straight to the file instead of copying them into chunk buffers it allocates, fills
+  // and frees (docs/performance.md §5). Compressed chunks are still assembled in a buffer.
+  const PropListHandle dapl(check_id(H5Pcreate(H5P_DATASET_ACCESS), "H5Pcreate", where));
+  check_status(H5Pset_chunk_cache(dapl.get(), 0, 0, H5D_CHUNK_CACHE_W0_DEFAULT), "H5Pset_chunk_cache", where);
+  const DatasetHandle dataset(check_id(H5Dopen2(file, dataset_path.c_str(), dapl.get()), "H5Dopen2", where));
   std::vector<hsize_t> dims = dataset_dims(dataset.get(), where);
   const hsize_t cols = dims.size() == 2 ? dims[1] : 1;
   if (cols == 0 || values_count % cols != 0)

@@ -5,6 +5,11 @@
 #include "tests/run_binary.hpp"
 #include <sys/wait.h>
 
+#include <cstdlib>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
 #include <array>
 #include <cstdio>
 #include <filesystem>
@@ -13,6 +18,7 @@
 #include "io/hdf5_file.hpp"
 #include "io/provenance.hpp"
 #include "io/run_schema.hpp"
+#include "experiments/common/allocator.hpp"
 #include "experiments/common/config.hpp"
 #include "tests/run_comparison.hpp"
 
@@ -252,6 +258,45 @@ TEST(Readme, DocumentsEveryConfigurationKey) {
     }
     EXPECT_TRUE(found) << key.name << " is not in the README configuration table";
   }
+}
+
+}  // namespace
+}  // namespace quadsim::cli
+
+namespace quadsim::cli {
+namespace {
+
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define QUADSIM_TEST_OWN_ALLOCATOR 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__)
+#define QUADSIM_TEST_OWN_ALLOCATOR 1
+#endif
+
+// keep_freed_memory (docs/performance.md §5): a block far above glibc's default mmap
+// threshold (128 KiB) comes from the heap, not from a mapping of its own, and freeing
+// it leaves the heap as large as it was, so that the next run reuses those pages.
+TEST(Allocator, FreedBlocksStayInTheHeapForTheNextRun) {
+#if !defined(__GLIBC__) || defined(QUADSIM_TEST_OWN_ALLOCATOR)
+  GTEST_SKIP() << "glibc's allocator is not the one in use";
+#else
+  ASSERT_TRUE(keep_freed_memory());
+  constexpr std::size_t kBytes = 8u << 20;
+  static_assert(kBytes < static_cast<std::size_t>(kMmapThresholdBytes));
+  const struct mallinfo2 before = mallinfo2();
+  auto* block = static_cast<char*>(std::malloc(kBytes));
+  ASSERT_NE(block, nullptr);
+  for (std::size_t i = 0; i < kBytes; i += 4096) block[i] = 1;
+  const struct mallinfo2 during = mallinfo2();
+  EXPECT_EQ(during.hblks, before.hblks) << "the block got a mapping of its own";
+  EXPECT_GE(during.arena, kBytes);
+  std::free(block);
+  const struct mallinfo2 after = mallinfo2();
+  EXPECT_EQ(after.arena, during.arena) << "the heap was trimmed";
+  EXPECT_GE(after.fordblks, kBytes);  // free, in the heap, for the next allocation
+#endif
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 // for the same work, so that the two binaries can be run side by side
 // (bench/performance_table.py, bench/compare.py).
 #include <benchmark/benchmark.h>
+#include <malloc.h>
 
 #include "bench/handwritten/handwritten_loop.hpp"
 
@@ -64,3 +65,15 @@ BENCHMARK(BM_PaperScenario_rk4)->Name("BM_PaperScenario/rk4")->Unit(benchmark::k
 
 }  // namespace
 }  // namespace handwritten
+
+// The allocator set as the engine's programs set it (docs/performance.md §5): the same
+// memory behaviour on both sides of the comparison.
+int main(int argc, char** argv) {
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -10,6 +10,7 @@
 #include <limits>
 #include <optional>
 
+#include "experiments/common/allocator.hpp"
 #include "experiments/common/interrupts.hpp"
 #include "io/output_path.hpp"
 #include "io/provenance.hpp"
@@ -17,6 +18,7 @@
 namespace quadsim::cli {
 
 int run_main(CLI::App& app, int argc, char** argv, const char* program, const std::function<int()>& body) {
+  keep_freed_memory();
   install_interrupt_handlers(program);
   try {
     app.parse(argc, argv);
