@@ -49,6 +49,14 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
+# fmt and toml++ are compiled into the project (fmt header-only, toml++ once, in
+# experiments/common/toml_implementation.cpp), so that with QUADSIM_STATIC_RUNTIME a
+# program needs no C++ shared library at all (docs/performance.md §5).
+if(TARGET fmt::fmt-header-only)
+  set(QUADSIM_FMT fmt::fmt-header-only)
+else()
+  set(QUADSIM_FMT fmt::fmt)
+endif()
 find_package(Threads REQUIRED)
 # Optional: the sweep binary runs across MPI ranks when MPI is found.
 find_package(MPI COMPONENTS CXX)
@@ -66,6 +74,17 @@ function(quadsim_static_for_executables out static_libraries shared_targets)
     set(${out} "$<${is_executable}:${static_libraries}>" "$<$<NOT:${is_executable}>:${shared_targets}>" PARENT_SCOPE)
   else()
     set(${out} ${shared_targets} PARENT_SCOPE)
+  endif()
+endfunction()
+
+# The programs link the C++ runtime (libstdc++, libgcc) statically: loading and relocating
+# the shared ones took about 2 ms of a 30 ms simulate process (docs/performance.md §5).
+# Not with a sanitizer, whose runtime must see every allocation, nor for a program that
+# also loads a shared C++ library (the sweep binary with MPI).
+option(QUADSIM_STATIC_RUNTIME "Link the C++ runtime statically into the programs (GCC only)" ON)
+function(quadsim_program target)
+  if(QUADSIM_STATIC_RUNTIME AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND NOT QUADSIM_SANITIZE AND NOT QUADSIM_FUZZ)
+    target_link_options(${target} PRIVATE -static-libstdc++ -static-libgcc)
   endif()
 endfunction()
 

@@ -5,5 +5,5 @@ quadsim_library(engine scenario.cpp scenario_keys.cpp closed_loop.cpp closed_loo
   switched/switched_system.cpp switched/filippov.cpp switched/moded_system.cpp switched/event_driver.cpp
   sampled/sample_driver.cpp)
 target_link_libraries(quadsim_engine PUBLIC quadsim::models quadsim::controllers quadsim::integrators
-  PRIVATE Eigen3::Eigen Boost::headers fmt::fmt)
+  PRIVATE Eigen3::Eigen Boost::headers ${QUADSIM_FMT})
 quadsim_install_headers(engine)

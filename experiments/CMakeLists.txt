@@ -2,9 +2,12 @@
 
 # What the binaries share: configuration (TOML), reporting, plotting, exit codes.
 quadsim_library(cli common/config.cpp common/reporting.cpp common/plotting.cpp common/sweep_config.cpp common/interrupts.cpp
-  common/progress.cpp common/allocator.cpp)
+  common/progress.cpp common/allocator.cpp common/toml_implementation.cpp)
+# toml++'s parser is compiled once, here (TOML_HEADER_ONLY=0 for every user of its
+# headers), instead of being loaded from libtomlplusplus.so.
 target_link_libraries(quadsim_cli PUBLIC quadsim::engine quadsim::io quadsim::analysis CLI11::CLI11
-  tomlplusplus::tomlplusplus PRIVATE fmt::fmt)
+  PRIVATE ${QUADSIM_FMT})
+target_compile_definitions(quadsim_cli PUBLIC TOML_HEADER_ONLY=0)
 # Binaries find their plotting scripts next to them when installed (PREFIX/bin ->
 # PREFIX/share/quadsim/scripts), else in the source tree they were built from.
 target_compile_definitions(quadsim_cli PRIVATE QUADSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -14,24 +17,28 @@ install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/common/ DESTINATION ${QUADSIM_INST
 
 foreach(binary simulate paper_reproduction integrator_study chattering_study)
   add_executable(${binary} ${binary}.cpp)
-  target_link_libraries(${binary} PRIVATE quadsim::cli fmt::fmt)
+  target_link_libraries(${binary} PRIVATE quadsim::cli ${QUADSIM_FMT})
+  quadsim_program(${binary})
 endforeach()
 
 add_executable(ivp_testset ivp_testset.cpp)
-target_link_libraries(ivp_testset PRIVATE quadsim::cli quadsim::ivp_problems fmt::fmt)
+target_link_libraries(ivp_testset PRIVATE quadsim::cli quadsim::ivp_problems ${QUADSIM_FMT})
+quadsim_program(ivp_testset)
 # chattering_study runs its cells on a pool of threads.
 target_link_libraries(chattering_study PRIVATE Threads::Threads)
 
 # sweep: the runner is a library of its own, for the binary and the tests.
 quadsim_library(sweep_runner sweep/sweep_job.cpp sweep/runner.cpp sweep/progress.cpp)
-target_link_libraries(quadsim_sweep_runner PUBLIC quadsim::cli Threads::Threads PRIVATE fmt::fmt)
+target_link_libraries(quadsim_sweep_runner PUBLIC quadsim::cli Threads::Threads PRIVATE ${QUADSIM_FMT})
 add_executable(sweep sweep.cpp)
-target_link_libraries(sweep PRIVATE quadsim::sweep_runner fmt::fmt)
+target_link_libraries(sweep PRIVATE quadsim::sweep_runner ${QUADSIM_FMT})
 # Across ranks when MPI is there (Debian: libopenmpi-dev, openmpi-bin).
 if(MPI_CXX_FOUND)
   target_sources(sweep PRIVATE sweep/mpi_workers.cpp)
   target_link_libraries(sweep PRIVATE MPI::MPI_CXX)
   target_compile_definitions(sweep PRIVATE QUADSIM_WITH_MPI)
+else()
+  quadsim_program(sweep)  # with MPI it loads Open MPI's C++ library, and libstdc++ with it
 endif()
 
 install(TARGETS simulate paper_reproduction integrator_study chattering_study ivp_testset sweep RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -16,7 +16,7 @@ if(QUADSIM_HDF5_STATIC AND QUADSIM_SZ_STATIC AND QUADSIM_AEC_STATIC AND ZLIB_FOU
                   Threads::Threads m)
 endif()
 quadsim_static_for_executables(hdf5 "${hdf5_static}" HDF5::HDF5)
-target_link_libraries(quadsim_io PUBLIC quadsim::engine PRIVATE fmt::fmt ${hdf5})
+target_link_libraries(quadsim_io PUBLIC quadsim::engine PRIVATE ${QUADSIM_FMT} ${hdf5})
 # The headers and definitions of HDF5 also when the executables link it statically.
 target_include_directories(quadsim_io SYSTEM PRIVATE $<TARGET_PROPERTY:HDF5::HDF5,INTERFACE_INCLUDE_DIRECTORIES>)
 target_compile_definitions(quadsim_io PRIVATE $<TARGET_PROPERTY:HDF5::HDF5,INTERFACE_COMPILE_DEFINITIONS>)

@@ -4,7 +4,7 @@ file(GLOB QUADSIM_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tes
 foreach(src ${QUADSIM_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE quadsim::cli quadsim::ivp_problems GTest::gtest_main fmt::fmt)
+  target_link_libraries(${name} PRIVATE quadsim::cli quadsim::ivp_problems GTest::gtest_main ${QUADSIM_FMT})
   target_compile_definitions(${name} PRIVATE QUADSIM_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
                                            QUADSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
@@ -22,7 +22,7 @@ add_dependencies(test_sweep sweep)
 # The sweep across MPI ranks, when the sweep binary is built with MPI.
 if(MPI_CXX_FOUND AND MPIEXEC_EXECUTABLE)
   add_executable(sweep_mpi_test sweep_mpi_test.cpp)
-  target_link_libraries(sweep_mpi_test PRIVATE quadsim::cli GTest::gtest_main fmt::fmt)
+  target_link_libraries(sweep_mpi_test PRIVATE quadsim::cli GTest::gtest_main ${QUADSIM_FMT})
   target_compile_definitions(sweep_mpi_test PRIVATE QUADSIM_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
     QUADSIM_MPIEXEC="${MPIEXEC_EXECUTABLE}" QUADSIM_MPIEXEC_NUMPROC_FLAG="${MPIEXEC_NUMPROC_FLAG}")
   add_dependencies(sweep_mpi_test sweep)
