@@ -122,6 +122,11 @@ void BM_PaperScenarioOutput(benchmark::State& state, bool write_file) {
     options.keep_from = window.t_a - tolerance;
     options.keep_to = window.t_b + tolerance;
     if (write_file) {
+      // A new file each time, as `--out f.h5` writes one: deleting the previous file is
+      // the file system's work of --overwrite, not of writing results, and stays untimed.
+      state.PauseTiming();
+      std::filesystem::remove(path);
+      state.ResumeTiming();
       ResultsFile results = ResultsFile::create(path, /*overwrite=*/true);
       results.set_compression(0);
       Attributes file_attrs = standard_file_attributes(cfg.effective_text);

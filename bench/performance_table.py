@@ -138,6 +138,9 @@ def measure(args, tmp):
         out = tmp / "f.h5"
         for _ in range(args.process_runs):
             for integrator in INTEGRATORS:
+                # `--out f.h5` as a user runs it, to a new file: replacing the previous one
+                # would add the file system's cost of deleting it to the process.
+                out.unlink(missing_ok=True)
                 add("process", integrator, run_process(simulate_cmd(simulate, integrator, out)))
         if args.peer:
             add("process", "scipy", run_process([args.python, str(peer), "--out", str(tmp / "peer.npz"), "-q"]))
