@@ -102,43 +102,56 @@ TypeHandle utf8_string_type(const std::string& where) {
   return type;
 }
 
+// Replaces an attribute of the same name. `had_attributes`: whether the object had any
+// before this batch; a new object has none, and the look-up before each create (a search
+// of its attribute index) is then skipped unless the create itself finds the name taken.
 AttributeHandle create_attribute(hid_t object, const std::string& name, hid_t file_type, hid_t space,
-                                 const std::string& where) {
+                                 bool had_attributes, const std::string& where) {
+  if (!had_attributes) {
+    const hid_t id = H5Acreate2(object, name.c_str(), file_type, space, H5P_DEFAULT, H5P_DEFAULT);
+    if (id >= 0) return AttributeHandle(id);
+  }
   if (check_status(H5Aexists(object, name.c_str()), "H5Aexists", where) > 0)
     check_status(H5Adelete(object, name.c_str()), "H5Adelete", where);
   return AttributeHandle(check_id(H5Acreate2(object, name.c_str(), file_type, space, H5P_DEFAULT, H5P_DEFAULT),
                                   "H5Acreate2", where));
 }
 
-void write_attribute(hid_t object, const std::string& name, const AttributeValue& value, const std::string& object_where) {
+void write_attribute(hid_t object, const std::string& name, const AttributeValue& value, hid_t string_type,
+                     bool had_attributes, const std::string& object_where) {
   const std::string where = fmt::format("{} attribute '{}'", object_where, name);
   if (const auto* s = std::get_if<std::string>(&value)) {
-    const TypeHandle type = utf8_string_type(where);
+    const hid_t type = string_type;
     const DataspaceHandle space(check_id(H5Screate(H5S_SCALAR), "H5Screate", where));
-    const AttributeHandle attr = create_attribute(object, name, type.get(), space.get(), where);
+    const AttributeHandle attr = create_attribute(object, name, type, space.get(), had_attributes, where);
     const char* text = s->c_str();
-    check_status(H5Awrite(attr.get(), type.get(), &text), "H5Awrite", where);
+    check_status(H5Awrite(attr.get(), type, &text), "H5Awrite", where);
   } else if (const auto* l = std::get_if<long>(&value)) {
     const DataspaceHandle space(check_id(H5Screate(H5S_SCALAR), "H5Screate", where));
-    const AttributeHandle attr = create_attribute(object, name, H5T_STD_I64LE, space.get(), where);
+    const AttributeHandle attr = create_attribute(object, name, H5T_STD_I64LE, space.get(), had_attributes, where);
     const long long v = *l;
     check_status(H5Awrite(attr.get(), H5T_NATIVE_LLONG, &v), "H5Awrite", where);
   } else if (const auto* d = std::get_if<double>(&value)) {
     const DataspaceHandle space(check_id(H5Screate(H5S_SCALAR), "H5Screate", where));
-    const AttributeHandle attr = create_attribute(object, name, H5T_IEEE_F64LE, space.get(), where);
+    const AttributeHandle attr = create_attribute(object, name, H5T_IEEE_F64LE, space.get(), had_attributes, where);
     check_status(H5Awrite(attr.get(), H5T_NATIVE_DOUBLE, d), "H5Awrite", where);
   } else {
     const auto& v = std::get<std::vector<double>>(value);
     const hsize_t n = v.size();
     const DataspaceHandle space(v.empty() ? check_id(H5Screate(H5S_NULL), "H5Screate", where)
                                           : check_id(H5Screate_simple(1, &n, nullptr), "H5Screate_simple", where));
-    const AttributeHandle attr = create_attribute(object, name, H5T_IEEE_F64LE, space.get(), where);
+    const AttributeHandle attr = create_attribute(object, name, H5T_IEEE_F64LE, space.get(), had_attributes, where);
     if (!v.empty()) check_status(H5Awrite(attr.get(), H5T_NATIVE_DOUBLE, v.data()), "H5Awrite", where);
   }
 }
 
 void write_attributes(hid_t object, const Attributes& attributes, const std::string& where) {
-  for (const auto& [name, value] : attributes) write_attribute(object, name, value, where);
+  if (attributes.empty()) return;
+  H5O_info_t info;
+  check_status(H5Oget_info2(object, &info, H5O_INFO_NUM_ATTRS), "H5Oget_info2", where);
+  const TypeHandle string_type = utf8_string_type(where);
+  for (const auto& [name, value] : attributes)
+    write_attribute(object, name, value, string_type.get(), info.num_attrs > 0, where);
 }
 
 AttributeHandle open_attribute(hid_t object, const std::string& name, const std::string& where) {

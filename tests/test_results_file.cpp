@@ -137,6 +137,24 @@ TEST_F(ResultsFileTest, RoundTripIsBitwise) {
   EXPECT_EQ(read.stats.wall_time_s, written.stats.wall_time_s);
 }
 
+// An attribute written again replaces the earlier one, whatever its type: in one batch on
+// a new group (where no look-up precedes the creates), and in a later batch on a group
+// that has attributes.
+TEST_F(ResultsFileTest, AttributesWrittenAgainReplaceTheEarlierOnes) {
+  {
+    ResultsFile file = ResultsFile::create(path(), false);
+    file.create_group("/g");
+    file.set_attributes("/g", {{"a", 1.0}, {"b", std::string("first")}, {"a", 2.0}, {"c", 7L}});
+    file.set_attributes("/g", {{"b", std::string("second")}, {"c", 3.5}, {"d", std::vector<double>{1.0, 2.0}}});
+    file.commit();
+  }
+  const Hdf5Reader reader(path());
+  EXPECT_EQ(reader.double_attribute("/g", "a"), 2.0);
+  EXPECT_EQ(reader.string_attribute("/g", "b"), "second");
+  EXPECT_EQ(reader.double_attribute("/g", "c"), 3.5);
+  EXPECT_EQ(reader.double_array_attribute("/g", "d"), (std::vector<double>{1.0, 2.0}));
+}
+
 TEST_F(ResultsFileTest, DatasetNamesShapesAndColumnsFollowSpec9) {
   write_standard_file();
   EXPECT_EQ(read_group_members(path(), "/"), std::vector<std::string>{"runs"});
