@@ -15,10 +15,11 @@
 #include <cvode/cvode_ls.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
-#include <sunlinsol/sunlinsol_dense.h>
 #include <sunmatrix/sunmatrix_dense.h>
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 #include <sunnonlinsol/sunnonlinsol_newton.h>
+
+#include "integrators/cvode_kernels.hpp"
 
 namespace quadsim {
 namespace {
@@ -150,6 +151,7 @@ class CvodeRun {
     VectorPtr v(N_VNew_Serial(static_cast<sunindextype>(values.size()), context()));
     if (!v) fail_allocation("N_VNew_Serial");
     std::copy(values.begin(), values.end(), N_VGetArrayPointer(v.get()));
+    cvode_kernels::use_fast_vector_operations(v.get());  // and so every clone CVODE makes of it
     vectors_.push_back(std::move(v));
     return vectors_.back().get();
   }
@@ -164,8 +166,9 @@ class CvodeRun {
     const auto n = static_cast<sunindextype>(data_.n);
     matrix_.reset(SUNDenseMatrix(n, n, context()));
     if (!matrix_) fail_allocation("SUNDenseMatrix");
-    linear_solver_.reset(SUNLinSol_Dense(y, matrix_.get(), context()));
-    if (!linear_solver_) fail_allocation("SUNLinSol_Dense");
+    cvode_kernels::use_fast_matrix_operations(matrix_.get());
+    linear_solver_.reset(cvode_kernels::make_dense_lu_solver(context(), n));
+    if (!linear_solver_) fail_allocation("dense LU solver");
     check_ls(CVodeSetLinearSolver(mem(), linear_solver_.get(), matrix_.get()),
              "CVodeSetLinearSolver");
     if (analytic_jacobian) {
