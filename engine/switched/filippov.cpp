@@ -78,6 +78,8 @@ bool solve_sliding(const SwitchedSystem& sys, double t, std::span<const double> 
     warm->inverse.resize(static_cast<std::size_t>(n) * static_cast<std::size_t>(n));
     Eigen::Map<RowMajor>(warm->inverse.data(), n, n) = lu.inverse();
     warm->scale = scale;
+    warm->t = t;
+    warm->previous_values.clear();
   };
 
   // Along a trajectory the equivalent values and dS_dot/dsw change slowly: from the last
@@ -86,7 +88,17 @@ bool solve_sliding(const SwitchedSystem& sys, double t, std::span<const double> 
   // change y (Broyden 1965), converge in two or three evaluations.
   caller_sw.assign(sw.begin(), sw.end());
   if (warm != nullptr && warm->channels == idx) {
-    for (int k = 0; k < n; ++k) sw[idx[k]] = warm->values[k];
+    // Predictor: the last solution, extrapolated linearly in t through the last one at
+    // an earlier time, when t lies within twice their distance of it (an RK stage at
+    // t + c h, the next step). It removes the first-order change of the values between
+    // solves, typically two orders of magnitude of the first residual.
+    const double span = warm->t - warm->previous_t;
+    const double ahead = t - warm->t;
+    const bool extrapolate = !warm->previous_values.empty() && ahead != 0.0 && span > 0.0 &&
+                             std::abs(ahead) <= 2.0 * span;
+    const double ratio = extrapolate ? ahead / span : 0.0;
+    for (int k = 0; k < n; ++k)
+      sw[idx[k]] = warm->values[k] + (extrapolate ? ratio * (warm->values[k] - warm->previous_values[k]) : 0.0);
     double* H = warm->inverse.data();  // row-major n x n
     const double target = tol * warm->scale;
     residual(r);
@@ -126,6 +138,12 @@ bool solve_sliding(const SwitchedSystem& sys, double t, std::span<const double> 
       if (!gained) break;
     }
     if (norm <= target) {
+      if (t != warm->t) {  // the solution at the earlier time becomes the predictor's second point
+        warm->previous_values.swap(warm->values);
+        warm->previous_t = warm->t;
+        warm->values.resize(n);
+        warm->t = t;
+      }
       for (int k = 0; k < n; ++k) warm->values[k] = sw[idx[k]];
       return true;
     }
@@ -234,10 +252,16 @@ double FilippovRules::rate_with(double t, std::span<const double> x, const Switc
   others[j] = false;
   std::vector<double> sw = mode.fixed_switch_values();
   sw[j] = value;
-  solve_equivalent_values(sys_, t, x, others, sw, opt_.sliding_rate_tol, evals);
   std::vector<double> dx(sys_.dimension()), rates(sys_.surface_count());
-  rates_at(sys_, t, x, sw, dx, rates);
-  ++evals;
+  if (std::find(others.begin(), others.end(), true) != others.end()) {
+    // The solve's last evaluation is f at the returned sw (docs/event_mode.md §3): the
+    // same f, bit for bit, as evaluating it again.
+    solve_equivalent_values(sys_, t, x, others, sw, opt_.sliding_rate_tol, evals, dx);
+    sys_.surface_rates(t, x, dx, rates);
+  } else {
+    rates_at(sys_, t, x, sw, dx, rates);
+    ++evals;
+  }
   return rates[j];
 }
 

@@ -19,6 +19,10 @@ struct EquivalentValueWarmStart {
   std::vector<double> values;   // their equivalent values, in that order
   std::vector<double> inverse;  // of the Jacobian dS_dot/dsw, row-major n x n
   double scale = 0.0;           // of the convergence test
+  double t = 0.0;               // s, where `values` were solved
+  // The last solution at an earlier time than t, for the predictor (empty: none).
+  std::vector<double> previous_values;
+  double previous_t = 0.0;      // s
 };
 
 // Solves S_dot_j = 0 for the sliding channels' switch values (the others fixed in

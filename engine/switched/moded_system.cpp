@@ -34,6 +34,9 @@ std::vector<double> ModedSystem::switch_values(double t, std::span<const double>
   if (!any_sliding_) return mode_.fixed_switch_values();
   if (memo_valid_ && t == memo_t_ && std::equal(x.begin(), x.end(), memo_x_.begin(), memo_x_.end())) return memo_sw_;
   std::vector<double> sw = mode_.fixed_switch_values();
+  // A sample lies within the last accepted step: the integration's last solves (at that
+  // step's stages and end) predict its values better than the previous sample does.
+  if (!warm_.channels.empty()) warm_samples_ = warm_;
   solve_equivalent_values(system_, t, x, mode_.sliding, sw, options_.sliding_rate_tol, extra_evals_, {},
                           &warm_samples_);
   return sw;
