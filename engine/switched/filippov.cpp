@@ -79,7 +79,7 @@ bool solve_sliding(const SwitchedSystem& sys, double t, std::span<const double> 
     Eigen::Map<RowMajor>(warm->inverse.data(), n, n) = lu.inverse();
     warm->scale = scale;
     warm->t = t;
-    warm->previous_values.clear();
+    warm->earlier_count = 0;
   };
 
   // Along a trajectory the equivalent values and dS_dot/dsw change slowly: from the last
@@ -88,17 +88,31 @@ bool solve_sliding(const SwitchedSystem& sys, double t, std::span<const double> 
   // change y (Broyden 1965), converge in two or three evaluations.
   caller_sw.assign(sw.begin(), sw.end());
   if (warm != nullptr && warm->channels == idx) {
-    // Predictor: the last solution, extrapolated linearly in t through the last one at
-    // an earlier time, when t lies within twice their distance of it (an RK stage at
-    // t + c h, the next step). It removes the first-order change of the values between
-    // solves, typically two orders of magnitude of the first residual.
-    const double span = warm->t - warm->previous_t;
-    const double ahead = t - warm->t;
-    const bool extrapolate = !warm->previous_values.empty() && ahead != 0.0 && span > 0.0 &&
-                             std::abs(ahead) <= 2.0 * span;
-    const double ratio = extrapolate ? ahead / span : 0.0;
-    for (int k = 0; k < n; ++k)
-      sw[idx[k]] = warm->values[k] + (extrapolate ? ratio * (warm->values[k] - warm->previous_values[k]) : 0.0);
+    // Predictor: the solutions at the last three distinct times, extrapolated to t by
+    // the parabola through them (the line through two while there are only two), when
+    // t lies within twice the last distance between them (the next stages of a step,
+    // the next step); the last solution otherwise. It removes the change of the values
+    // between solves to second order, which cuts the first residual by two to three
+    // orders of magnitude.
+    const double t0 = warm->t, ahead = t - t0;
+    const int m = warm->earlier_count;
+    const bool extrapolate = m > 0 && ahead != 0.0 && std::abs(ahead) <= 2.0 * (t0 - warm->earlier_t[0]);
+    double w0 = 1.0, w1 = 0.0, w2 = 0.0;  // Lagrange weights of values, earlier_values[0], [1]
+    if (extrapolate && m == 1) {
+      w1 = -ahead / (t0 - warm->earlier_t[0]);
+      w0 = 1.0 - w1;
+    } else if (extrapolate) {
+      const double t1 = warm->earlier_t[0], t2 = warm->earlier_t[1];
+      w0 = (t - t1) * (t - t2) / ((t0 - t1) * (t0 - t2));
+      w1 = (t - t0) * (t - t2) / ((t1 - t0) * (t1 - t2));
+      w2 = (t - t0) * (t - t1) / ((t2 - t0) * (t2 - t1));
+    }
+    for (int k = 0; k < n; ++k) {
+      double v = w0 * warm->values[k];
+      if (w1 != 0.0) v += w1 * warm->earlier_values[0][k];
+      if (w2 != 0.0) v += w2 * warm->earlier_values[1][k];
+      sw[idx[k]] = v;
+    }
     double* H = warm->inverse.data();  // row-major n x n
     const double target = tol * warm->scale;
     residual(r);
@@ -138,12 +152,17 @@ bool solve_sliding(const SwitchedSystem& sys, double t, std::span<const double> 
       if (!gained) break;
     }
     if (norm <= target) {
-      if (t != warm->t) {  // the solution at the earlier time becomes the predictor's second point
-        warm->previous_values.swap(warm->values);
-        warm->previous_t = warm->t;
+      if (t > warm->t) {  // a later time: the last solution becomes an earlier one
+        std::swap(warm->earlier_values[0], warm->earlier_values[1]);
+        warm->earlier_t[1] = warm->earlier_t[0];
+        warm->earlier_values[0].swap(warm->values);
+        warm->earlier_t[0] = warm->t;
+        warm->earlier_count = std::min(warm->earlier_count + 1, 2);
         warm->values.resize(n);
-        warm->t = t;
+      } else if (t < warm->t) {  // back in time (a rejected step): the history no longer applies
+        warm->earlier_count = 0;
       }
+      warm->t = t;
       for (int k = 0; k < n; ++k) warm->values[k] = sw[idx[k]];
       return true;
     }

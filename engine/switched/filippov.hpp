@@ -3,6 +3,7 @@
 // sliding surfaces at S_dot = 0, and the rules that decide at an event whether a
 // channel crosses, enters sliding, stays or leaves.
 
+#include <array>
 #include <optional>
 #include <span>
 #include <vector>
@@ -20,9 +21,11 @@ struct EquivalentValueWarmStart {
   std::vector<double> inverse;  // of the Jacobian dS_dot/dsw, row-major n x n
   double scale = 0.0;           // of the convergence test
   double t = 0.0;               // s, where `values` were solved
-  // The last solution at an earlier time than t, for the predictor (empty: none).
-  std::vector<double> previous_values;
-  double previous_t = 0.0;      // s
+  // For the predictor: the last solutions at the two latest earlier times,
+  // earlier_t[0] > earlier_t[1] (earlier_count of them valid).
+  std::array<std::vector<double>, 2> earlier_values;
+  std::array<double, 2> earlier_t{};  // s
+  int earlier_count = 0;
 };
 
 // Solves S_dot_j = 0 for the sliding channels' switch values (the others fixed in
