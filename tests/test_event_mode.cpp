@@ -2,8 +2,10 @@
 // scenario. Every integrator goes through the same checks.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <vector>
 
 #include "engine/closed_loop.hpp"
 #include "integrators/registry.hpp"
@@ -204,7 +206,8 @@ class PaperEventMode : public ::testing::TestWithParam<std::string> {};
 // different decision at a grazing point later makes them drift apart); over the
 // whole horizon the tracking metrics are compared. With the robust equivalent-value
 // solve and re-armed root functions every integrator here takes the same decisions
-// as the reference and also agrees at t = 20 s (measured: <= 2.2e-6, rk4), as
+// as the reference up to the first grazing sliding exit (t = 17.28 s; cvode_bdf, rk45
+// and rk4 all the way) and also agrees at t = 20 s (measured: <= 2.2e-6, rk4), as
 // docs/model.md §11 states: checked too, for angles and positions.
 TEST_P(PaperEventMode, CompletesAndAgreesWithTightReference) {
   const RunResult& ref = event_reference();
@@ -224,11 +227,69 @@ TEST_P(PaperEventMode, CompletesAndAgreesWithTightReference) {
   for (const auto& e : run.events)
     if (e.surface == channel::kPsi || e.surface == channel::kZ) ++yaw_z_events;
   EXPECT_EQ(yaw_z_events, 2) << "psi enters at 0, z once after reaching";
+  // The same decisions as the reference on [0, 16.7] s (332 events; the reference has
+  // none within 0.17 s of the end): every event, in order, on the same surface, of the
+  // same kind, at nearly the same time (measured <= 3e-6 s, rk4). Later, a sliding exit
+  // whose equivalent value only just reaches 1 + exit tolerance (t = 17.28 s, 18.46 s)
+  // can go either way at rtol 1e-10: cvode_adams may part there.
+  constexpr double kDecisionWindow = 16.7;  // s
+  std::size_t same = 0;
+  double max_dt = 0.0;
+  for (; same < std::min(run.events.size(), ref.events.size()); ++same) {
+    const SwitchEvent &a = run.events[same], &b = ref.events[same];
+    if (a.surface != b.surface || a.kind != b.kind) break;
+    if (b.t <= kDecisionWindow) max_dt = std::max(max_dt, std::abs(a.t - b.t));
+  }
+  std::size_t in_window = 0;
+  for (const auto& e : ref.events) in_window += e.t <= kDecisionWindow ? 1 : 0;
+  ASSERT_GT(in_window, 300u);
+  EXPECT_GE(same, in_window) << GetParam() << ": first different decision at event " << same;
+  EXPECT_LT(max_dt, 1e-5) << GetParam();
+  std::printf("%s: the reference's decisions for %zu of its %zu events, max |dt| %.2e s on [0, %.1f] s\n",
+              GetParam().c_str(), same, ref.events.size(), max_dt, kDecisionWindow);
   std::printf("%s: %zu events, max |dx| on [0, 5] s %.2e, rms |e| %.4e (reference %.4e)\n", GetParam().c_str(),
               run.events.size(), acc.max_abs_error_overall, a.position.rms, b.position.rms);
 }
 
 INSTANTIATE_TEST_SUITE_P(All, PaperEventMode, ::testing::Values("cvode_bdf", "cvode_adams", "rk45", "rk4"));
+
+// At each integrator's default options (rk4 with h = 1e-3 s, the others at rtol 1e-6: the
+// runs the benchmarks time) the decisions are the tight reference's over [0, 10] s: the
+// same events in the same order, on the same surfaces, of the same kinds, at times within
+// the integrators' own error (measured: <= 5.8e-4 s, rk45). Later on a grazing
+// decision (a channel whose equivalent value just reaches +-1) may go the other way at
+// these tolerances, and the runs part.
+class PaperEventModeDefaults : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(PaperEventModeDefaults, TakeTheDecisionsOfTheTightReference) {
+  const RunResult& ref = event_reference();
+  ASSERT_TRUE(ref.status.ok()) << ref.status.text();
+  Scenario sc = paper_scenario(ReachingLaw::kNominal);
+  sc.controller.switching = Switching::kSign;
+  sc.controller.switching_mode = SwitchingMode::kEvent;
+  sc.integrator = GetParam();
+  const RunResult run = simulate(sc);
+  ASSERT_TRUE(run.status.ok()) << run.status.text();
+  constexpr double kWindow = 10.0;  // s; the reference has no event within 0.1 s of it
+  std::vector<SwitchEvent> a, b;
+  for (const auto& e : run.events)
+    if (e.t <= kWindow) a.push_back(e);
+  for (const auto& e : ref.events)
+    if (e.t <= kWindow) b.push_back(e);
+  ASSERT_GT(b.size(), 100u);
+  ASSERT_EQ(a.size(), b.size()) << GetParam();
+  double max_dt = 0.0;
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    ASSERT_EQ(a[i].surface, b[i].surface) << GetParam() << " event " << i << " at t = " << b[i].t;
+    ASSERT_EQ(a[i].kind, b[i].kind) << GetParam() << " event " << i << " at t = " << b[i].t;
+    max_dt = std::max(max_dt, std::abs(a[i].t - b[i].t));
+  }
+  EXPECT_LT(max_dt, 1e-3) << GetParam();
+  std::printf("%s (defaults): %zu events on [0, %.0f] s as the reference, max |dt| %.2e s\n", GetParam().c_str(),
+              a.size(), kWindow, max_dt);
+}
+
+INSTANTIATE_TEST_SUITE_P(All, PaperEventModeDefaults, ::testing::Values("cvode_bdf", "cvode_adams", "rk45", "rk4"));
 
 // At loose tolerances a rotor speed leaving its clamp at zero puts a kink into S_dot
 // as a function of sigma; the decisions to enter and to stay must agree there, or a
