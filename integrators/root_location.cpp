@@ -92,8 +92,10 @@ std::optional<RootEvent> RootLocator::next_crossing(const StepInterpolant& x_of_
 
 std::optional<RootEvent> RootLocator::search(const StepInterpolant& x_of_t) {
   last_crossing_.reset();
-  std::vector<double> t_root(g_lo_.size(), std::numeric_limits<double>::infinity());
-  std::vector<int> direction(g_lo_.size(), 0);
+  std::vector<double>& t_root = t_root_;
+  std::vector<int>& direction = direction_;
+  t_root.assign(g_lo_.size(), std::numeric_limits<double>::infinity());
+  direction.assign(g_lo_.size(), 0);
   for (std::size_t k = 0; k < g_lo_.size(); ++k) {
     if (!active_[k] || t_lo_ >= t_hi_) continue;
     direction[k] = crossing_direction(g_lo_[k], g_hi_[k], directions_[k]);

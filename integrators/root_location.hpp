@@ -67,9 +67,11 @@ class RootLocator {
   std::vector<bool> active_;
   std::optional<RootEvent> last_crossing_;  // returned by the last search, if any
   long& root_evals_;
-  // Work space.
+  // Work space (search() runs after every step: no allocation there).
   std::vector<double> g_trial_;
   std::vector<double> x_trial_;
+  std::vector<double> t_root_;
+  std::vector<int> direction_;
 };
 
 // Post-processing of the accepted steps of an explicit one-step method; fills result.
