@@ -89,7 +89,8 @@ bool solve_sliding(const SwitchedSystem& sys, double t, std::span<const double> 
   caller_sw.assign(sw.begin(), sw.end());
   if (warm != nullptr && warm->channels == idx) {
     // Predictor: the solutions at the last three distinct times, extrapolated to t by
-    // the parabola through them (the line through two while there are only two), when
+    // the parabola through them (the line through the last two while there are only two,
+    // or where the three are spaced too unevenly), when
     // t lies within twice the last distance between them (the next stages of a step,
     // the next step); the last solution otherwise. It removes the change of the values
     // between solves to second order, which cuts the first residual by two to three
@@ -98,7 +99,10 @@ bool solve_sliding(const SwitchedSystem& sys, double t, std::span<const double> 
     const int m = warm->earlier_count;
     const bool extrapolate = m > 0 && ahead != 0.0 && std::abs(ahead) <= 2.0 * (t0 - warm->earlier_t[0]);
     double w0 = 1.0, w1 = 0.0, w2 = 0.0;  // Lagrange weights of values, earlier_values[0], [1]
-    if (extrapolate && m == 1) {
+    // The parabola only where its weights stay moderate (|w| < 20): the earlier distance
+    // at least a quarter of the last.
+    const bool parabola = m == 2 && warm->earlier_t[0] - warm->earlier_t[1] >= 0.25 * (t0 - warm->earlier_t[0]);
+    if (extrapolate && !parabola) {
       w1 = -ahead / (t0 - warm->earlier_t[0]);
       w0 = 1.0 - w1;
     } else if (extrapolate) {
