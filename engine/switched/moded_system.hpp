@@ -60,7 +60,7 @@ class ModedSystem final : public OdeSystem {
   mutable double memo_t_ = 0.0;
   mutable std::vector<double> memo_x_, memo_sw_, memo_dxdt_;
   mutable EquivalentValueWarmStart warm_;  // the last solve's values and Jacobian
-  mutable EquivalentValueWarmStart warm_samples_;  // the same for switch_values()
+  mutable EquivalentValueWarmStart warm_samples_;  // switch_values(): a copy of warm_, then its own
   mutable std::vector<double> fixed_sw_;   // sigma as doubles, without sliding channels
 };
 
