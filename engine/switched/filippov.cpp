@@ -78,6 +78,8 @@ bool solve_sliding(const SwitchedSystem& sys, double t, std::span<const double> 
     warm->inverse.resize(static_cast<std::size_t>(n) * static_cast<std::size_t>(n));
     Eigen::Map<RowMajor>(warm->inverse.data(), n, n) = lu.inverse();
     warm->scale = scale;
+    warm->t = t;
+    warm->earlier_count = 0;
   };
 
   // Along a trajectory the equivalent values and dS_dot/dsw change slowly: from the last
@@ -86,7 +88,35 @@ bool solve_sliding(const SwitchedSystem& sys, double t, std::span<const double> 
   // change y (Broyden 1965), converge in two or three evaluations.
   caller_sw.assign(sw.begin(), sw.end());
   if (warm != nullptr && warm->channels == idx) {
-    for (int k = 0; k < n; ++k) sw[idx[k]] = warm->values[k];
+    // Predictor: the solutions at the last three distinct times, extrapolated to t by
+    // the parabola through them (the line through the last two while there are only two,
+    // or where the three are spaced too unevenly), when
+    // t lies within twice the last distance between them (the next stages of a step,
+    // the next step); the last solution otherwise. It removes the change of the values
+    // between solves to second order, which cuts the first residual by two to three
+    // orders of magnitude.
+    const double t0 = warm->t, ahead = t - t0;
+    const int m = warm->earlier_count;
+    const bool extrapolate = m > 0 && ahead != 0.0 && std::abs(ahead) <= 2.0 * (t0 - warm->earlier_t[0]);
+    double w0 = 1.0, w1 = 0.0, w2 = 0.0;  // Lagrange weights of values, earlier_values[0], [1]
+    // The parabola only where its weights stay moderate (|w| < 20): the earlier distance
+    // at least a quarter of the last.
+    const bool parabola = m == 2 && warm->earlier_t[0] - warm->earlier_t[1] >= 0.25 * (t0 - warm->earlier_t[0]);
+    if (extrapolate && !parabola) {
+      w1 = -ahead / (t0 - warm->earlier_t[0]);
+      w0 = 1.0 - w1;
+    } else if (extrapolate) {
+      const double t1 = warm->earlier_t[0], t2 = warm->earlier_t[1];
+      w0 = (t - t1) * (t - t2) / ((t0 - t1) * (t0 - t2));
+      w1 = (t - t0) * (t - t2) / ((t1 - t0) * (t1 - t2));
+      w2 = (t - t0) * (t - t1) / ((t2 - t0) * (t2 - t1));
+    }
+    for (int k = 0; k < n; ++k) {
+      double v = w0 * warm->values[k];
+      if (w1 != 0.0) v += w1 * warm->earlier_values[0][k];
+      if (w2 != 0.0) v += w2 * warm->earlier_values[1][k];
+      sw[idx[k]] = v;
+    }
     double* H = warm->inverse.data();  // row-major n x n
     const double target = tol * warm->scale;
     residual(r);
@@ -126,6 +156,17 @@ bool solve_sliding(const SwitchedSystem& sys, double t, std::span<const double> 
       if (!gained) break;
     }
     if (norm <= target) {
+      if (t > warm->t) {  // a later time: the last solution becomes an earlier one
+        std::swap(warm->earlier_values[0], warm->earlier_values[1]);
+        warm->earlier_t[1] = warm->earlier_t[0];
+        warm->earlier_values[0].swap(warm->values);
+        warm->earlier_t[0] = warm->t;
+        warm->earlier_count = std::min(warm->earlier_count + 1, 2);
+        warm->values.resize(n);
+      } else if (t < warm->t) {  // back in time (a rejected step): the history no longer applies
+        warm->earlier_count = 0;
+      }
+      warm->t = t;
       for (int k = 0; k < n; ++k) warm->values[k] = sw[idx[k]];
       return true;
     }
@@ -234,10 +275,16 @@ double FilippovRules::rate_with(double t, std::span<const double> x, const Switc
   others[j] = false;
   std::vector<double> sw = mode.fixed_switch_values();
   sw[j] = value;
-  solve_equivalent_values(sys_, t, x, others, sw, opt_.sliding_rate_tol, evals);
   std::vector<double> dx(sys_.dimension()), rates(sys_.surface_count());
-  rates_at(sys_, t, x, sw, dx, rates);
-  ++evals;
+  if (std::find(others.begin(), others.end(), true) != others.end()) {
+    // The solve's last evaluation is f at the returned sw (docs/event_mode.md §3): the
+    // same f, bit for bit, as evaluating it again.
+    solve_equivalent_values(sys_, t, x, others, sw, opt_.sliding_rate_tol, evals, dx);
+    sys_.surface_rates(t, x, dx, rates);
+  } else {
+    rates_at(sys_, t, x, sw, dx, rates);
+    ++evals;
+  }
   return rates[j];
 }
 
