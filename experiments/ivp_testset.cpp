@@ -356,6 +356,7 @@ int run(int argc, char** argv) {
 
 int main(int argc, char** argv) {
   quadsim::cli::keep_freed_memory();
+  quadsim::cli::prefault_heap(quadsim::cli::kPrefaultBytes);
   quadsim::cli::install_interrupt_handlers("ivp_testset");
   try {
     return run(argc, argv);

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "tests/run_binary.hpp"
+#include <sys/resource.h>
 #include <sys/wait.h>
 
 #include <cstdlib>
@@ -296,6 +297,42 @@ TEST(Allocator, FreedBlocksStayInTheHeapForTheNextRun) {
   const struct mallinfo2 after = mallinfo2();
   EXPECT_EQ(after.arena, during.arena) << "the heap was trimmed";
   EXPECT_GE(after.fordblks, kBytes);  // free, in the heap, for the next allocation
+#endif
+}
+
+
+long minor_faults() {
+  struct rusage usage {};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_minflt;
+}
+
+// prefault_heap (docs/performance.md §5): the pages of a block allocated from the
+// prefaulted heap are present, so touching them takes no page faults; a block beyond
+// it (the control, same measurement) takes one fault per page, or per folio of a few
+// pages where the kernel maps anonymous memory in larger pieces.
+TEST(Allocator, PrefaultedHeapServesAllocationsWithoutPageFaults) {
+#if !defined(__GLIBC__) || defined(QUADSIM_TEST_OWN_ALLOCATOR)
+  GTEST_SKIP() << "glibc's allocator is not the one in use";
+#else
+  ASSERT_TRUE(keep_freed_memory());
+  constexpr std::size_t kPage = 4096, kBlock = 1u << 20, kPrefault = 4u << 20;
+  if (!prefault_heap(kPrefault)) GTEST_SKIP() << "this kernel has no MADV_POPULATE_WRITE (Linux < 5.14)";
+  auto* block = static_cast<char*>(std::malloc(kBlock));
+  ASSERT_NE(block, nullptr);
+  long before = minor_faults();
+  for (std::size_t i = 0; i < kBlock; i += kPage) block[i] = 1;
+  const long prefaulted = minor_faults() - before;
+  // The control: far past the prefaulted part of the heap.
+  auto* beyond = static_cast<char*>(std::malloc(2 * kPrefault));
+  ASSERT_NE(beyond, nullptr);
+  before = minor_faults();
+  for (std::size_t i = kPrefault; i < 2 * kPrefault; i += kPage) beyond[i] = 1;
+  const long fresh = minor_faults() - before;
+  std::free(beyond);
+  std::free(block);
+  EXPECT_LT(prefaulted, 16) << "of " << kBlock / kPage << " pages";
+  EXPECT_GT(fresh, 4 * prefaulted + 32) << "of " << kPrefault / kPage << " pages";
 #endif
 }
 

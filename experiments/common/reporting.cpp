@@ -19,6 +19,7 @@ namespace quadsim::cli {
 
 int run_main(CLI::App& app, int argc, char** argv, const char* program, const std::function<int()>& body) {
   keep_freed_memory();
+  prefault_heap(kPrefaultBytes);
   install_interrupt_handlers(program);
   try {
     app.parse(argc, argv);
