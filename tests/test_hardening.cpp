@@ -506,6 +506,8 @@ TEST_F(Hardening, HelpShowsNoFlagDefaults) {
 
 // On a terminal a run longer than a second shows its progress on stderr, and erases it
 // before anything else is printed; elsewhere nothing of it appears.
+// The run must outlast the progress line's 1 s delay with a margin on a fast machine:
+// 4000 simulated seconds take about 4 s here (800 s, once enough, now take 0.8 s).
 TEST_F(Hardening, ProgressOnATerminalOnly) {
   const std::string bin = std::string(QUADSIM_BIN_DIR) + "/simulate";
   const std::string out_arg = out().string();
@@ -513,7 +515,7 @@ TEST_F(Hardening, ProgressOnATerminalOnly) {
   const pid_t pid = ::forkpty(&master, nullptr, nullptr, nullptr);
   ASSERT_GE(pid, 0);
   if (pid == 0) {
-    ::execl(bin.c_str(), bin.c_str(), "--set", "scenario.t_final=800", "--out", out_arg.c_str(), nullptr);
+    ::execl(bin.c_str(), bin.c_str(), "--set", "scenario.t_final=4000", "--out", out_arg.c_str(), nullptr);
     ::_exit(127);
   }
   std::string text;
@@ -525,7 +527,7 @@ TEST_F(Hardening, ProgressOnATerminalOnly) {
   ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << text;
   const std::size_t progress = text.find("\rsimulate: t = ");
   ASSERT_NE(progress, std::string::npos) << text;
-  EXPECT_NE(text.find(" / 800 s ("), std::string::npos) << text;
+  EXPECT_NE(text.find(" / 4000 s ("), std::string::npos) << text;
   const std::size_t erased = text.rfind("\r\033[K");
   const std::size_t summary = text.find("status: ok");
   ASSERT_NE(summary, std::string::npos);
@@ -533,7 +535,7 @@ TEST_F(Hardening, ProgressOnATerminalOnly) {
   EXPECT_LT(erased, summary) << "the summary is printed after the progress line is erased";
 
   fs::remove(out());
-  const Completed piped = run("simulate", "--set scenario.t_final=800 --out " + out().string());
+  const Completed piped = run("simulate", "--set scenario.t_final=4000 --out " + out().string());
   EXPECT_EQ(piped.exit_code, 0);
   EXPECT_EQ(piped.err, "");
   EXPECT_EQ(piped.out.find('\r'), std::string::npos);
