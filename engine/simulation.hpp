@@ -75,9 +75,9 @@ struct RunOptions {
   // returns holds only the rows with keep_from <= t <= keep_to (e.g. the metrics window)
   // and the last output row (where the run ended), with all events, the status and the
   // statistics.
+  RunSink* sink = nullptr;
   // 1024 rows: one chunk of the results file (docs/results_format.md), so that with the
   // writer of io/run_schema.hpp every chunk but the last is written whole, once.
-  RunSink* sink = nullptr;
   std::size_t chunk_rows = 1024;
   double keep_from = 0.0, keep_to = 0.0;  // s
   // When set, every output sample stores its time t here (relaxed), for a progress
