@@ -82,8 +82,12 @@ endfunction()
 # Not with a sanitizer, whose runtime must see every allocation, nor for a program that
 # also loads a shared C++ library (the sweep binary with MPI).
 option(QUADSIM_STATIC_RUNTIME "Link the C++ runtime statically into the programs (GCC only)" ON)
+set(QUADSIM_STATIC_RUNTIME_ACTIVE OFF)
+if(QUADSIM_STATIC_RUNTIME AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND NOT QUADSIM_SANITIZE AND NOT QUADSIM_FUZZ)
+  set(QUADSIM_STATIC_RUNTIME_ACTIVE ON)
+endif()
 function(quadsim_program target)
-  if(QUADSIM_STATIC_RUNTIME AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND NOT QUADSIM_SANITIZE AND NOT QUADSIM_FUZZ)
+  if(QUADSIM_STATIC_RUNTIME_ACTIVE)
     target_link_options(${target} PRIVATE -static-libstdc++ -static-libgcc)
   endif()
 endfunction()

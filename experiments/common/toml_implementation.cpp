@@ -4,7 +4,7 @@
 // libtomlplusplus.so (docs/performance.md §5).
 //
 // Its internal assertions are off, as in Debian's release build of the library, also in
-// builds without NDEBUG (sanitizers, fuzzing): toml++ 3.3 asserts that a table header's
+// builds without NDEBUG (Debug): toml++ 3.3 asserts that a table header's
 // key starts with a key character before the parser reports the syntax error for one that
 // does not ("[@x]"), so the assertion would abort on input the parser rejects cleanly
 // (fuzz/regressions/config/table_header_key_start.refused).
