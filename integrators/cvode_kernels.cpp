@@ -21,67 +21,46 @@ namespace {
 double* data(N_Vector v) { return NV_DATA_S(v); }
 sunindextype length(N_Vector v) { return NV_LENGTH_S(v); }
 
+// z_i = f(i) for every element: the loop all element-wise operations share.
+template <class F>
+void each(N_Vector z, F f) {
+  double* zd = data(z);
+  const sunindextype n = length(z);
+  for (sunindextype i = 0; i < n; ++i) zd[i] = f(i);
+}
+
 // z = a x + b y; with b = +-a as a (x +- y), one rounding fewer, which is also how
 // SUNDIALS' serial vector computes those (for a = +-1 both forms are exact: the same).
 void linear_sum(realtype a, N_Vector x, realtype b, N_Vector y, N_Vector z) {
   const double *xd = data(x), *yd = data(y);
-  double* zd = data(z);
-  const sunindextype n = length(z);
-  if (b == a) {
-    for (sunindextype i = 0; i < n; ++i) zd[i] = a * (xd[i] + yd[i]);
-  } else if (b == -a) {
-    for (sunindextype i = 0; i < n; ++i) zd[i] = a * (xd[i] - yd[i]);
-  } else {
-    for (sunindextype i = 0; i < n; ++i) zd[i] = a * xd[i] + b * yd[i];
-  }
+  if (b == a)
+    each(z, [&](sunindextype i) { return a * (xd[i] + yd[i]); });
+  else if (b == -a)
+    each(z, [&](sunindextype i) { return a * (xd[i] - yd[i]); });
+  else
+    each(z, [&](sunindextype i) { return a * xd[i] + b * yd[i]; });
 }
 
 void constant(realtype c, N_Vector z) {
-  double* zd = data(z);
-  const sunindextype n = length(z);
-  for (sunindextype i = 0; i < n; ++i) zd[i] = c;
+  each(z, [c](sunindextype) { return c; });
 }
-
 void product(N_Vector x, N_Vector y, N_Vector z) {
-  const double *xd = data(x), *yd = data(y);
-  double* zd = data(z);
-  const sunindextype n = length(z);
-  for (sunindextype i = 0; i < n; ++i) zd[i] = xd[i] * yd[i];
+  each(z, [xd = data(x), yd = data(y)](sunindextype i) { return xd[i] * yd[i]; });
 }
-
 void quotient(N_Vector x, N_Vector y, N_Vector z) {
-  const double *xd = data(x), *yd = data(y);
-  double* zd = data(z);
-  const sunindextype n = length(z);
-  for (sunindextype i = 0; i < n; ++i) zd[i] = xd[i] / yd[i];
+  each(z, [xd = data(x), yd = data(y)](sunindextype i) { return xd[i] / yd[i]; });
 }
-
 void scale(realtype c, N_Vector x, N_Vector z) {
-  const double* xd = data(x);
-  double* zd = data(z);
-  const sunindextype n = length(z);
-  for (sunindextype i = 0; i < n; ++i) zd[i] = c * xd[i];
+  each(z, [c, xd = data(x)](sunindextype i) { return c * xd[i]; });
 }
-
 void absolute(N_Vector x, N_Vector z) {
-  const double* xd = data(x);
-  double* zd = data(z);
-  const sunindextype n = length(z);
-  for (sunindextype i = 0; i < n; ++i) zd[i] = std::abs(xd[i]);
+  each(z, [xd = data(x)](sunindextype i) { return std::abs(xd[i]); });
 }
-
 void inverse(N_Vector x, N_Vector z) {
-  const double* xd = data(x);
-  double* zd = data(z);
-  const sunindextype n = length(z);
-  for (sunindextype i = 0; i < n; ++i) zd[i] = 1.0 / xd[i];
+  each(z, [xd = data(x)](sunindextype i) { return 1.0 / xd[i]; });
 }
-
 void add_constant(N_Vector x, realtype b, N_Vector z) {
-  const double* xd = data(x);
-  double* zd = data(z);
-  const sunindextype n = length(z);
-  for (sunindextype i = 0; i < n; ++i) zd[i] = xd[i] + b;
+  each(z, [b, xd = data(x)](sunindextype i) { return xd[i] + b; });
 }
 
 realtype weighted_square_sum(N_Vector x, N_Vector w) {
