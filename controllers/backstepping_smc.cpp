@@ -47,16 +47,6 @@ double BacksteppingSmc::friction_term(double v) const {
   return quadsim::friction_term(friction_, v);
 }
 
-double boundary_layer_tanh(double x) {
-  const double ax = std::abs(x);
-  // 1 - tanh|x| = 2 / (exp(2|x|) + 1) < 2^-54 beyond |x| = 18.7: tanh rounds to +-1.
-  if (ax > 19.0) return std::copysign(1.0, x);
-  // One exp instead of libm's expm1: within 2 ulp of std::tanh here (tested), where
-  // 1 - 2/(e + 1) >= 0.46 loses no digits. Near 0 the subtraction would: libm there.
-  if (ax >= 0.55) return std::copysign(1.0 - 2.0 / (std::exp(2.0 * ax) + 1.0), x);
-  return std::tanh(x);
-}
-
 double BacksteppingSmc::switching_function(double S) const {
   switch (params_.switching) {
     case Switching::kSign:
@@ -122,7 +112,14 @@ ControllerOutputs BacksteppingSmc::compute(const ControllerInputs& in) const {
 void BacksteppingSmc::compute(const ControllerInputs& in, ControllerOutputs& out) const {
   ControllerPreparation prep;
   prepare(in, prep);
-  finish(in, prep, in.switch_override != nullptr ? *in.switch_override : prep.smooth_sw, out);
+  const std::array<double, kChannelCount>& sw = in.switch_override != nullptr ? *in.switch_override : prep.smooth_sw;
+  finish(in, prep, sw, out);
+  for (int j = 0; j < kChannelCount; ++j) out.S[j] = prep.channel[j].S;
+  out.q = prep.q;
+  out.sw = sw;
+  out.q_dot = prep.q_dot;
+  out.phi_d = in.filter.phi_f;
+  out.theta_d = in.filter.theta_f;
 }
 
 void BacksteppingSmc::prepare(const ControllerInputs& in, ControllerPreparation& prep) const {
@@ -146,6 +143,7 @@ void BacksteppingSmc::prepare(const ControllerInputs& in, ControllerPreparation&
     prep.base[j] = -params_.k[j] * c.S + p_d_ddot[j] + params_.c[j] * c.e_dot;
   }
   // The reaching law (docs/model.md §4.3), chosen once per call rather than per channel.
+  prep.q_dot.fill(0.0);
   switch (params_.reaching_law) {
     case ReachingLaw::kNominal:
       prep.q.fill(params_.q0);
@@ -166,27 +164,32 @@ void BacksteppingSmc::prepare(const ControllerInputs& in, ControllerPreparation&
       for (int j = 0; j < kChannelCount; ++j) prep.q[j] = reaching_gain(j, prep.channel[j].S, in.q_state[j]);
   }
   // Event mode replaces sw(S) (in.switch_override): the switching function is not needed.
-  if (in.switch_override == nullptr)
-    for (int j = 0; j < kChannelCount; ++j) prep.smooth_sw[j] = switching_function(prep.channel[j].S);
+  if (in.switch_override == nullptr) {
+    if (params_.switching == Switching::kTanh) {  // six at once
+      std::array<double, kChannelCount> z;
+      for (int j = 0; j < kChannelCount; ++j) z[j] = prep.channel[j].S / params_.epsilon;
+      boundary_layer_tanh(z, prep.smooth_sw);
+    } else {
+      for (int j = 0; j < kChannelCount; ++j) prep.smooth_sw[j] = switching_function(prep.channel[j].S);
+    }
+  } else {
+    prep.smooth_sw.fill(0.0);
+  }
   const double cos_phi_cos_theta =
       in.trig != nullptr ? in.trig->cphi * in.trig->cth : std::cos(x[kPhi]) * std::cos(x[kTheta]);
   prep.cc = std::max(cos_phi_cos_theta, params_.cos_tilt_floor);
 }
 
 void BacksteppingSmc::finish(const ControllerInputs& in, const ControllerPreparation& prep,
-                             const std::array<double, kChannelCount>& sw, ControllerOutputs& out) const {
+                             const std::array<double, kChannelCount>& sw, ControlCommand& out) const {
   using namespace plant_index;
   const PlantState& x = *in.plant;
   const double m = vehicle_.m, g = vehicle_.g;
-  for (int j = 0; j < kChannelCount; ++j) {
-    out.S[j] = prep.channel[j].S;
-    out.q[j] = prep.q[j];
-    out.sw[j] = sw[j];
-    out.q_dot[j] = prep.q_dot[j];
-  }
   // super_twisting: v_j_dot = -k2_j sw_j, with the switch values in effect.
   if (params_.reaching_law == ReachingLaw::kSuperTwisting)
     for (int j = 0; j < kChannelCount; ++j) out.v_dot[j] = -st_gains_[j].k2 * sw[j];
+  else
+    out.v_dot.fill(0.0);
   const auto w = [&](int j) { return -prep.q[j] * sw[j] + prep.base[j]; };
 
   // Altitude -> U1.
@@ -206,8 +209,6 @@ void BacksteppingSmc::finish(const ControllerInputs& in, const ControllerPrepara
   // f_ddot = wn^2 (r - f) - 2 zeta wn f_dot
   out.phi_f_ddot = wn * wn * (phi_r - f.phi_f) - 2.0 * zeta * wn * f.phi_f_dot;
   out.theta_f_ddot = wn * wn * (theta_r - f.theta_f) - 2.0 * zeta * wn * f.theta_f_dot;
-  out.phi_d = f.phi_f;
-  out.theta_d = f.theta_f;
 
   // Yaw -> U4 (needs no rotor residual).
   const double p = x[kPhiDot], q = x[kThetaDot], r = x[kPsiDot];

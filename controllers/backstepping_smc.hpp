@@ -5,6 +5,7 @@
 #include <array>
 #include <optional>
 
+#include "controllers/boundary_layer.hpp"
 #include "controllers/smc_params.hpp"
 #include "models/quadrotor.hpp"
 #include "models/reference.hpp"
@@ -17,10 +18,12 @@ struct CommandFilterState {
 };
 
 // One channel's sliding-surface quantities (docs/model.md §4).
+// Filled by the controller; no default values, since a right-hand side builds six of
+// them per evaluation (docs/performance.md §7).
 struct ChannelSignals {
-  double e = 0.0;      // p_d - p
-  double e_dot = 0.0;  // p_d_dot - v
-  double S = 0.0;      // v - p_d_dot - c e
+  double e;      // p_d - p
+  double e_dot;  // p_d_dot - v
+  double S;      // v - p_d_dot - c e
 };
 
 struct ControllerInputs {
@@ -41,23 +44,26 @@ struct ControllerInputs {
   const AttitudeTrig* trig = nullptr;
 };
 
-struct ControllerOutputs {
-  Inputs u{};                                     // commanded U1..U4
+// What the control law computes for given switch values (BacksteppingSmc::finish): the
+// part every right-hand-side evaluation needs. finish() writes every member, so there are
+// no default values to store first (docs/performance.md §7).
+struct ControlCommand {
+  Inputs u;                                     // commanded U1..U4
+  std::array<double, kChannelCount> v_dot;      // super_twisting state derivatives (-k2_j sw_j), else 0
+  double ux, uy;                                // position virtual controls (m/s^2 / (U1/m))
+  double phi_r, theta_r;                        // raw attitude commands (rad)
+  double phi_f_ddot, theta_f_ddot;              // command filter accelerations (rad/s^2)
+  double omega_hat;                             // rotor residual used by U2, U3 (rad/s)
+};
+
+// Everything compute() reports: the command and the signals it came from.
+struct ControllerOutputs : ControlCommand {
   std::array<double, kChannelCount> S{};          // sliding surfaces
   std::array<double, kChannelCount> q{};          // reaching gains in use
   std::array<double, kChannelCount> sw{};         // switching values in use
   std::array<double, kChannelCount> q_dot{};      // adaptive_integral state derivatives
-  std::array<double, kChannelCount> v_dot{};      // super_twisting state derivatives (-k2_j sw_j)
-  double ux = 0.0, uy = 0.0;                      // position virtual controls (m/s^2 / (U1/m))
-  double phi_r = 0.0, theta_r = 0.0;              // raw attitude commands (rad)
-  double phi_f_ddot = 0.0, theta_f_ddot = 0.0;    // command filter accelerations (rad/s^2)
-  double omega_hat = 0.0;                         // rotor residual used by U2, U3 (rad/s)
   double phi_d = 0.0, theta_d = 0.0;              // filtered attitude references (rad)
 };
-
-// tanh(x) to within 2 ulp of std::tanh, faster for |x| >= 0.55 (one exp); the boundary
-// layer's switching function (docs/model.md §4.2).
-double boundary_layer_tanh(double x);
 
 // The super-twisting gains of one channel (docs/model.md §4.6).
 struct SuperTwistingGains {
@@ -87,17 +93,17 @@ class CommandFilterZoh {
 // What the controller computes from the state alone, before the switch values enter
 // (the equivalent-control part of docs/model.md §4, kept apart from the switching part
 // so that event mode can try several switch values at one state cheaply).
-struct ControllerPreparation {
-  std::array<ChannelSignals, kChannelCount> channel{};
-  std::array<double, kChannelCount> q{};          // reaching gains
-  std::array<double, kChannelCount> q_dot{};      // adaptive_integral state derivatives
-  // sw(S_j) of the configured switching function; not computed (zeros) when the inputs
+struct ControllerPreparation {  // prepare() writes every member
+  std::array<ChannelSignals, kChannelCount> channel;
+  std::array<double, kChannelCount> q;          // reaching gains
+  std::array<double, kChannelCount> q_dot;      // adaptive_integral state derivatives, else 0
+  // sw(S_j) of the configured switching function; zeros (not computed) when the inputs
   // carry a switch_override.
-  std::array<double, kChannelCount> smooth_sw{};
+  std::array<double, kChannelCount> smooth_sw;
   // w_j = -q_j sw_j + base_j (roll and pitch: + the filter acceleration); super_twisting's
   // v_j is part of base_j.
-  std::array<double, kChannelCount> base{};
-  double cc = 1.0;  // max(cos phi cos theta, cos_tilt_floor)
+  std::array<double, kChannelCount> base;
+  double cc;  // max(cos phi cos theta, cos_tilt_floor)
 };
 
 class BacksteppingSmc {
@@ -109,11 +115,12 @@ class BacksteppingSmc {
   // The control for the switch values of in.switch_override, or sw(S) without one.
   ControllerOutputs compute(const ControllerInputs& in) const;
   void compute(const ControllerInputs& in, ControllerOutputs& out) const;
-  // compute() in two parts: what does not depend on the switch values, then the control
-  // for given switch values sw (the overrides of `in` are not used).
+  // compute() in two parts: what does not depend on the switch values, then the command
+  // for given switch values sw (the overrides of `in` are not used). The signals S_j, q_j
+  // and q_dot_j are prep's.
   void prepare(const ControllerInputs& in, ControllerPreparation& prep) const;
   void finish(const ControllerInputs& in, const ControllerPreparation& prep, const std::array<double, kChannelCount>& sw,
-              ControllerOutputs& out) const;
+              ControlCommand& out) const;
 
   // docs/model.md §4.2: sign / sat / tanh of S.
   double switching_function(double S) const;

@@ -112,7 +112,7 @@ void ClosedLoop::finish(const Prepared& p, const SwitchValues* sw, Evaluation& e
 
 void ClosedLoop::derivatives(const Prepared& p, const Evaluation& e, std::span<const double> x,
                              std::span<double> dxdt) const {
-  const ControllerOutputs& ctl = e.control;
+  const ControlCommand& ctl = e.control;
   PlantState d_plant;
   plant_.derivatives(p.plant, p.trig, e.actuator.applied, e.actuator.residual, p.disturbance, d_plant);
   std::copy(d_plant.begin(), d_plant.end(), dxdt.begin());
@@ -124,7 +124,7 @@ void ClosedLoop::derivatives(const Prepared& p, const Evaluation& e, std::span<c
   dxdt[15] = ctl.theta_f_ddot;
 
   if (layout_.q_offset >= 0)
-    for (int j = 0; j < kChannelCount; ++j) dxdt[layout_.q_offset + j] = ctl.q_dot[j];
+    for (int j = 0; j < kChannelCount; ++j) dxdt[layout_.q_offset + j] = p.control.q_dot[j];
   if (layout_.v_offset >= 0)
     for (int j = 0; j < kChannelCount; ++j) dxdt[layout_.v_offset + j] = ctl.v_dot[j];
   if (layout_.rotor_offset >= 0)
@@ -241,7 +241,7 @@ Diagnostics ClosedLoop::diagnostics(double t, std::span<const double> x, const S
   prepare(t, x, p);
   Evaluation e;
   finish(p, sw, e);
-  const ControllerOutputs& ctl = e.control;
+  const ControlCommand& ctl = e.control;
   Diagnostics d;
   std::array<double, StateLayout::kMaxSize> storage{};  // no allocation per recorded sample
   const std::span<double> dxdt(storage.data(), dimension());
@@ -249,11 +249,11 @@ Diagnostics ClosedLoop::diagnostics(double t, std::span<const double> x, const S
   surface_rates(p.inputs.reference, x, dxdt, d.S_dot);
   d.applied = e.actuator.applied;
   d.commanded = ctl.u;
-  d.S = ctl.S;
-  d.q = ctl.q;
-  d.sw = ctl.sw;
+  for (int j = 0; j < kChannelCount; ++j) d.S[j] = p.control.channel[j].S;
+  d.q = p.control.q;
+  d.sw = sw != nullptr ? *sw : p.control.smooth_sw;
   const ReferenceSample& r = p.inputs.reference;
-  d.reference = {ctl.phi_d, ctl.theta_d, r.psi.p, r.x.p, r.y.p, r.z.p};
+  d.reference = {p.inputs.filter.phi_f, p.inputs.filter.theta_f, r.psi.p, r.x.p, r.y.p, r.z.p};
   d.rotor_speeds = e.actuator.rotor_speeds;
   d.rotor_residual = e.actuator.residual;
   return d;
@@ -283,13 +283,13 @@ void ClosedLoop::sample(double t, std::span<const double> x, Sample& s) const {
   prepare(t, x, p);
   Evaluation e;
   finish(p, nullptr, e);  // sw(S) of the configured switching function, sign included
-  const ControllerOutputs& ctl = e.control;
+  const ControlCommand& ctl = e.control;
   std::copy(ctl.u.begin(), ctl.u.end(), s.held.begin());
-  std::copy(ctl.q.begin(), ctl.q.end(), s.held.begin() + 4);
-  std::copy(ctl.sw.begin(), ctl.sw.end(), s.held.begin() + 4 + kChannelCount);
+  std::copy(p.control.q.begin(), p.control.q.end(), s.held.begin() + 4);
+  std::copy(p.control.smooth_sw.begin(), p.control.smooth_sw.end(), s.held.begin() + 4 + kChannelCount);
   s.phi_r = ctl.phi_r;
   s.theta_r = ctl.theta_r;
-  s.q_dot = ctl.q_dot;
+  s.q_dot = p.control.q_dot;
   s.v_dot = ctl.v_dot;
 }
 

@@ -141,7 +141,7 @@ class ClosedLoop final : public OdeSystem {
  private:
   // The rest of one evaluation: control and actuator for the switch values.
   struct Evaluation {
-    ControllerOutputs control;
+    ControlCommand control;
     ActuatorOutput actuator;
   };
   void finish(const Prepared& p, const SwitchValues* sw, Evaluation& e) const;

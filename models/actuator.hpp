@@ -8,10 +8,11 @@
 
 namespace quadsim {
 
+// Actuator::apply writes every member (no default values to store first).
 struct ActuatorOutput {
-  Inputs applied{};           // U actually acting on the plant
-  RotorSpeeds rotor_speeds{};  // rad/s
-  double residual = 0.0;      // Om = Om1 - Om2 + Om3 - Om4 (rad/s)
+  Inputs applied;            // U actually acting on the plant
+  RotorSpeeds rotor_speeds;  // rad/s
+  double residual;           // Om = Om1 - Om2 + Om3 - Om4 (rad/s)
 };
 
 class Actuator {

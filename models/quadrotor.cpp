@@ -30,8 +30,10 @@ RotorAllocation::RotorAllocation(const QuadrotorParams& p) {
   // Closed-form inverse of A: with s = Om^2,
   //   s1 = U1/(4Kp) - U2/(2Kp) + U4/(4Kd),  s2 = U1/(4Kp) - U3/(2Kp) - U4/(4Kd),
   //   s3 = U1/(4Kp) + U2/(2Kp) + U4/(4Kd),  s4 = U1/(4Kp) + U3/(2Kp) - U4/(4Kd).
-  const double p4 = 1.0 / (4.0 * kp), p2 = 1.0 / (2.0 * kp), d4 = 1.0 / (4.0 * kd);
-  a_inv_ = {{{p4, -p2, 0.0, d4}, {p4, 0.0, -p2, -d4}, {p4, p2, 0.0, d4}, {p4, 0.0, p2, -d4}}};
+  p4_ = 1.0 / (4.0 * kp);
+  p2_ = 1.0 / (2.0 * kp);
+  d4_ = 1.0 / (4.0 * kd);
+  a_inv_ = {{{p4_, -p2_, 0.0, d4_}, {p4_, 0.0, -p2_, -d4_}, {p4_, p2_, 0.0, d4_}, {p4_, 0.0, p2_, -d4_}}};
 }
 
 Inputs RotorAllocation::inputs_from_squared_speeds(const std::array<double, 4>& s) const {
@@ -42,17 +44,16 @@ Inputs RotorAllocation::inputs_from_squared_speeds(const std::array<double, 4>& 
 }
 
 std::array<double, 4> RotorAllocation::squared_speeds(const Inputs& u) const {
-  std::array<double, 4> s{};
-  for (int i = 0; i < 4; ++i)
-    for (int j = 0; j < 4; ++j) s[i] += a_inv_[i][j] * u[j];
-  return s;
+  // The rows of A^-1 written out (each row has one zero), summed in the order of the
+  // matrix product.
+  return {p4_ * u[0] - p2_ * u[1] + d4_ * u[3], p4_ * u[0] - p2_ * u[2] - d4_ * u[3],
+          p4_ * u[0] + p2_ * u[1] + d4_ * u[3], p4_ * u[0] + p2_ * u[2] - d4_ * u[3]};
 }
 
 RotorSpeeds RotorAllocation::rotor_speeds(const Inputs& u) const {
   const auto s = squared_speeds(u);
-  RotorSpeeds omega{};
-  for (int i = 0; i < 4; ++i) omega[i] = std::sqrt(std::max(s[i], 0.0));
-  return omega;
+  return {std::sqrt(std::max(s[0], 0.0)), std::sqrt(std::max(s[1], 0.0)), std::sqrt(std::max(s[2], 0.0)),
+          std::sqrt(std::max(s[3], 0.0))};
 }
 
 double rotor_speed_residual(const RotorSpeeds& omega) { return omega[0] - omega[1] + omega[2] - omega[3]; }

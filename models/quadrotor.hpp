@@ -34,6 +34,7 @@ class RotorAllocation {
  private:
   std::array<std::array<double, 4>, 4> a_;
   std::array<std::array<double, 4>, 4> a_inv_;
+  double p4_, p2_, d4_;  // 1/(4 Kp), 1/(2 Kp), 1/(4 Kd): the entries of a_inv_
 };
 
 // Sines and cosines of the Euler angles phi, theta, psi: computed once per right-hand

@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <random>
 
 #include "controllers/backstepping_smc.hpp"
 #include "engine/closed_loop.hpp"
@@ -17,22 +19,74 @@ BacksteppingSmc make_controller(ReachingLaw law, Switching sw = Switching::kTanh
   return BacksteppingSmc(p, QuadrotorParams{}, Friction::kSquared);
 }
 
-// The boundary layer's tanh agrees with the library's to 2 ulp over the whole range,
-// including the switch between its branches at |x| = 0.55 and the saturation at 19.
-TEST(BoundaryLayerTanh, WithinTwoUlpOfStdTanh) {
-  double worst_ulps = 0.0;
+// Error of v against tanh(x) in units of the double spacing at the result, the reference
+// taken in long double (64-bit significand).
+double tanh_error_ulps(double x, double v) {
+  const long double exact = tanhl(static_cast<long double>(x));
+  const double rounded = static_cast<double>(exact);
+  const double ulp = std::nextafter(std::abs(rounded), HUGE_VAL) - std::abs(rounded);
+  return rounded == 0.0 ? std::abs(v) : static_cast<double>(fabsl(static_cast<long double>(v) - exact) / ulp);
+}
+
+// The boundary layer's tanh (controllers/boundary_layer.cpp) is within 2.5 ulp of the exact
+// value over the whole range: the branch at |x| = 0.55, the reduction steps of
+// expm1(2|x|) at multiples of ln 2 / 2, and the cap at 19.5. libm's tanh itself is off by
+// up to 2.2 ulp on the same points, so the two may differ by 4.
+TEST(BoundaryLayerTanh, WithinTwoAndAHalfUlpOfTheExactValue) {
+  double worst = 0.0, worst_libm = 0.0;
   for (int i = -400000; i <= 400000; ++i) {
     const double x = i * 6.25e-5;  // [-25, 25]
-    const double exact = std::tanh(x);
-    const double ulp = std::nextafter(std::abs(exact), HUGE_VAL) - std::abs(exact);
-    const double diff = std::abs(boundary_layer_tanh(x) - exact);
-    worst_ulps = std::max(worst_ulps, exact == 0.0 ? diff : diff / ulp);
+    worst = std::max(worst, tanh_error_ulps(x, boundary_layer_tanh(x)));
+    const double libm = std::tanh(x);
+    const double ulp = std::nextafter(std::abs(libm), HUGE_VAL) - std::abs(libm);
+    worst_libm = std::max(worst_libm, libm == 0.0 ? 0.0 : std::abs(boundary_layer_tanh(x) - libm) / ulp);
   }
-  EXPECT_LE(worst_ulps, 2.0);
+  std::mt19937_64 rng(20261215);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  for (int i = 0; i < 400000; ++i) {
+    const double x = unit(rng) * std::pow(10.0, 4.0 * unit(rng) - 2.0);  // 1e-6 .. 100, both signs
+    worst = std::max(worst, tanh_error_ulps(x, boundary_layer_tanh(x)));
+  }
+  EXPECT_LE(worst, 2.5);
+  EXPECT_GT(worst, 0.5);  // not correctly rounded: the bound is a measured one
+  EXPECT_LE(worst_libm, 4.0);
   EXPECT_EQ(boundary_layer_tanh(0.0), 0.0);
+  EXPECT_TRUE(std::signbit(boundary_layer_tanh(-0.0)));
   EXPECT_EQ(boundary_layer_tanh(30.0), 1.0);
   EXPECT_EQ(boundary_layer_tanh(-19.5), -1.0);
   EXPECT_EQ(boundary_layer_tanh(-19.5), std::tanh(-19.5));
+  EXPECT_EQ(boundary_layer_tanh(HUGE_VAL), 1.0);
+  EXPECT_EQ(boundary_layer_tanh(-HUGE_VAL), -1.0);
+  EXPECT_TRUE(std::isnan(boundary_layer_tanh(std::nan(""))));
+}
+
+// The six-channel form (two SSE2 lanes at a time) gives the very doubles of the scalar
+// form, so a value does not depend on the path that computed it; it is odd exactly.
+TEST(BoundaryLayerTanh, SixAtOnceAreTheScalarValuesBitForBit) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  long mismatches = 0, asymmetric = 0;
+  for (int i = 0; i < 100000; ++i) {
+    std::array<double, 6> x, y;
+    for (double& v : x) v = unit(rng) * std::pow(10.0, 4.0 * unit(rng) - 2.0);
+    if (i == 0) x = {0.0, -0.0, 0.55, -0.55, 19.5, -1e300};
+    boundary_layer_tanh(x, y);
+    for (int j = 0; j < 6; ++j) {
+      const double one = boundary_layer_tanh(x[j]);
+      if (std::memcmp(&one, &y[j], sizeof one) != 0) ++mismatches;
+      if (boundary_layer_tanh(-x[j]) != -one) ++asymmetric;
+    }
+  }
+  EXPECT_EQ(mismatches, 0);
+  EXPECT_EQ(asymmetric, 0);
+  std::array<double, 6> y;
+  boundary_layer_tanh({std::nan(""), 1.0, -HUGE_VAL, HUGE_VAL, 0.1, std::nan("")}, y);
+  EXPECT_TRUE(std::isnan(y[0]));
+  EXPECT_TRUE(std::isnan(y[5]));
+  EXPECT_EQ(y[1], boundary_layer_tanh(1.0));
+  EXPECT_EQ(y[2], -1.0);
+  EXPECT_EQ(y[3], 1.0);
+  EXPECT_EQ(y[4], boundary_layer_tanh(0.1));
 }
 
 TEST(ReachingLaw, FormulasOfSpec43) {

@@ -59,12 +59,13 @@ KinkOffsets kink_offsets(const ClosedLoop& loop, double t, std::span<const doubl
   const SmcParams& cp = sc.controller;
   ClosedLoop::Prepared p;
   loop.prepare(t, x, p);
-  ControllerOutputs out;
+  ControlCommand out;
   loop.controller().finish(p.inputs, p.control, p.control.smooth_sw, out);
   KinkOffsets k;
   for (int j = 0; j < kChannelCount; ++j) {
-    k.add(out.S[j]);                                                              // |S| of the adaptive laws, sign
-    if (cp.switching == Switching::kSat) k.add(std::abs(out.S[j]) - cp.epsilon, Kink::kLayer);  // > 0: clamped
+    const double S = p.control.channel[j].S;
+    k.add(S);                                                              // |S| of the adaptive laws, sign
+    if (cp.switching == Switching::kSat) k.add(std::abs(S) - cp.epsilon, Kink::kLayer);  // > 0: clamped
   }
   const QuadrotorParams& v = sc.vehicle;
   const ModelCoefficients a = model_coefficients(v);
