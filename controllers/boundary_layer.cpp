@@ -119,12 +119,32 @@ double boundary_layer_tanh(double x) {
   return tanh_kernel<Scalar>(x);
 }
 
+#if defined(__SSE2__)
+namespace {
+
+// The kernel's value for a pair whose lanes are all 0 or beyond the cap (x itself, or
+// +-1: the kernel's own results there, tested), or the kernel's.
+Pair tanh_pair(__m128d x) {
+  const __m128d a = Sse2::abs({x}).v;
+  const __m128d trivial = _mm_or_pd(_mm_cmpge_pd(a, _mm_set1_pd(kCap)), _mm_cmpeq_pd(a, _mm_setzero_pd()));
+  if (_mm_movemask_pd(trivial) == 3) {
+    const __m128d zero = _mm_cmpeq_pd(a, _mm_setzero_pd());
+    return Sse2::with_sign_of({_mm_andnot_pd(zero, _mm_set1_pd(1.0))}, {x});
+  }
+  return tanh_kernel<Sse2>({x});
+}
+
+}  // namespace
+#endif
+
 void boundary_layer_tanh(const std::array<double, 6>& x, std::array<double, 6>& y) {
 #if defined(__SSE2__)
-  // Three independent pairs: their dependency chains overlap in the processor.
-  const Pair t0 = tanh_kernel<Sse2>({_mm_loadu_pd(x.data())});
-  const Pair t1 = tanh_kernel<Sse2>({_mm_loadu_pd(x.data() + 2)});
-  const Pair t2 = tanh_kernel<Sse2>({_mm_loadu_pd(x.data() + 4)});
+  // Three independent pairs: their dependency chains overlap in the processor. A pair of
+  // saturated or zero channels (a state far from the surfaces, or at rest) skips the
+  // kernel.
+  const Pair t0 = tanh_pair(_mm_loadu_pd(x.data()));
+  const Pair t1 = tanh_pair(_mm_loadu_pd(x.data() + 2));
+  const Pair t2 = tanh_pair(_mm_loadu_pd(x.data() + 4));
   _mm_storeu_pd(y.data(), t0.v);
   _mm_storeu_pd(y.data() + 2, t1.v);
   _mm_storeu_pd(y.data() + 4, t2.v);

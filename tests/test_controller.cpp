@@ -70,6 +70,8 @@ TEST(BoundaryLayerTanh, SixAtOnceAreTheScalarValuesBitForBit) {
     std::array<double, 6> x, y;
     for (double& v : x) v = unit(rng) * std::pow(10.0, 4.0 * unit(rng) - 2.0);
     if (i == 0) x = {0.0, -0.0, 0.55, -0.55, 19.5, -1e300};
+    if (i == 1) x = {0.0, -20.0, 19.5, -0.0, 1e300, -19.5};  // pairs the kernel skips
+    if (i == 2) x = {0.0, 0.3, -19.5, 19.4, -0.0, -0.0};
     boundary_layer_tanh(x, y);
     for (int j = 0; j < 6; ++j) {
       const double one = boundary_layer_tanh(x[j]);
