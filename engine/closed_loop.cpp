@@ -212,8 +212,15 @@ namespace {
 // done once.
 class ClosedLoopPoint final : public SwitchedSystem::Point {
  public:
-  ClosedLoopPoint(const ClosedLoop& loop, double t, std::span<const double> x) : loop_(loop), x_(x) {
+  ClosedLoopPoint(const SwitchedClosedLoop& owner, const ClosedLoop& loop, double t, std::span<const double> x)
+      : owner_(owner), loop_(loop), x_(x) {
     loop.prepare(t, x, prepared_);
+  }
+  bool move_to(const SwitchedSystem& system, double t, std::span<const double> x) override {
+    if (&system != &owner_) return false;
+    x_ = x;
+    loop_.prepare(t, x, prepared_);
+    return true;
   }
   void rhs(std::span<const double> sw, std::span<double> dxdt) override {
     SwitchValues values;
@@ -225,6 +232,7 @@ class ClosedLoopPoint final : public SwitchedSystem::Point {
   }
 
  private:
+  const SwitchedClosedLoop& owner_;
   const ClosedLoop& loop_;
   std::span<const double> x_;
   ClosedLoop::Prepared prepared_;
@@ -233,7 +241,7 @@ class ClosedLoopPoint final : public SwitchedSystem::Point {
 }  // namespace
 
 std::unique_ptr<SwitchedSystem::Point> SwitchedClosedLoop::point(double t, std::span<const double> x) const {
-  return std::make_unique<ClosedLoopPoint>(loop_, t, x);
+  return std::make_unique<ClosedLoopPoint>(*this, loop_, t, x);
 }
 
 Diagnostics ClosedLoop::diagnostics(double t, std::span<const double> x, const SwitchValues* sw) const {

@@ -37,9 +37,10 @@ bool solve_sliding(const SwitchedSystem& sys, double t, std::span<const double> 
                    std::vector<double>& sw, double tol, long& evals, std::span<double> dxdt_out,
                    EquivalentValueWarmStart* warm) {
   const int n = static_cast<int>(idx.size());
-  // Every evaluation of the solve is at this (t, x).
-  const std::unique_ptr<SwitchedSystem::Point> point = sys.point(t, x);
-  // Scratch reused across solves (solves run many times per step): no allocation.
+  // Every evaluation of the solve is at this (t, x). Scratch, the Point included, is
+  // reused across solves (solves run many times per step): no allocation.
+  thread_local std::unique_ptr<SwitchedSystem::Point> point_cache;
+  SwitchedSystem::Point* const point = &sys.point_in(point_cache, t, x);
   thread_local std::vector<double> dx, rates, caller_sw;
   dx.resize(sys.dimension());
   rates.resize(sys.surface_count());
@@ -191,7 +192,8 @@ bool solve_sliding(const SwitchedSystem& sys, double t, std::span<const double> 
   // tolerance stays above round-off when the terms of S_dot are large.
   const double scale = 1.0 + J.cwiseAbs().maxCoeff() + r.template lpNorm<Eigen::Infinity>();
   const double target = tol * scale;
-  const std::vector<double> start = sw;
+  thread_local std::vector<double> start;
+  start = sw;  // (capacity kept from solve to solve)
   Eigen::PartialPivLU<Mat> lu(J);
   double previous = r.template lpNorm<Eigen::Infinity>();
   for (int iter = 0; iter < 8 && std::isfinite(lu.determinant()) && lu.determinant() != 0.0; ++iter) {

@@ -13,6 +13,12 @@ class PlainPoint final : public SwitchedSystem::Point {
   void surface_rates(std::span<const double> dxdt, std::span<double> S_dot) override {
     system_.surface_rates(t_, x_, dxdt, S_dot);
   }
+  bool move_to(const SwitchedSystem& system, double t, std::span<const double> x) override {
+    if (&system != &system_) return false;
+    t_ = t;
+    x_ = x;
+    return true;
+  }
 
  private:
   const SwitchedSystem& system_;

@@ -36,9 +36,18 @@ class SwitchedSystem {
     virtual void rhs(std::span<const double> sw, std::span<double> dxdt) = 0;
     // surface_rates(t, x, dxdt, S_dot) at the point, bit for bit.
     virtual void surface_rates(std::span<const double> dxdt, std::span<double> S_dot) = 0;
+    // Makes this the Point of `system` at (t, x), as system.point(t, x) would, and returns
+    // true; false (and unchanged) when this Point cannot serve `system`.
+    virtual bool move_to(const SwitchedSystem& system, double t, std::span<const double> x) = 0;
   };
   // Default: a Point that calls rhs(t, x, sw).
   virtual std::unique_ptr<Point> point(double t, std::span<const double> x) const;
+  // A Point at (t, x) held in `cache`: the one there, moved to (t, x) when it serves this
+  // system, else a new one. Solves at one point after another allocate nothing.
+  Point& point_in(std::unique_ptr<Point>& cache, double t, std::span<const double> x) const {
+    if (!cache || !cache->move_to(*this, t, x)) cache = point(t, x);
+    return *cache;
+  }
 
   // Whether S_j = 0 can carry a first-order sliding mode: the switch moves S_dot_j with a
   // gain that does not vanish on the surface. false for a second-order algorithm such as
