@@ -1,8 +1,8 @@
 #pragma once
 // The boundary layer's switching function tanh(S/epsilon) (docs/model.md §4.2), one value
 // or the six channels' at once. The arithmetic is written out (docs/performance.md §7):
-// within 3 ulp of std::tanh (tested), and the same double for a value whether it is
-// computed alone or among six.
+// within 2.5 ulp of the exact tanh (tested), and the same double for a value whether it
+// is computed alone or among six.
 
 #include <array>
 

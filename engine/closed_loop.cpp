@@ -213,11 +213,11 @@ namespace {
 class ClosedLoopPoint final : public SwitchedSystem::Point {
  public:
   ClosedLoopPoint(const SwitchedClosedLoop& owner, const ClosedLoop& loop, double t, std::span<const double> x)
-      : owner_(owner), loop_(loop), x_(x) {
+      : owner_id_(owner.id()), loop_(loop), x_(x) {
     loop.prepare(t, x, prepared_);
   }
   bool move_to(const SwitchedSystem& system, double t, std::span<const double> x) override {
-    if (&system != &owner_) return false;
+    if (system.id() != owner_id_) return false;  // (then loop_ is still the owner's loop)
     x_ = x;
     loop_.prepare(t, x, prepared_);
     return true;
@@ -232,7 +232,7 @@ class ClosedLoopPoint final : public SwitchedSystem::Point {
   }
 
  private:
-  const SwitchedClosedLoop& owner_;
+  std::uint64_t owner_id_;  // SwitchedSystem::id() of the system that made it
   const ClosedLoop& loop_;
   std::span<const double> x_;
   ClosedLoop::Prepared prepared_;

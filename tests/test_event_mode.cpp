@@ -4,7 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <numbers>
+#include <optional>
 #include <vector>
 
 #include "engine/closed_loop.hpp"
@@ -84,6 +86,34 @@ class EveryIntegratorEvents : public ::testing::TestWithParam<std::string> {};
 
 // Reaching time from 1 - t + a (1 - cos t) = 0, then sliding on x = 0 for good
 // (|a sin t| < 1: the equivalent value never reaches +-1).
+// A Point kept from solve to solve (SwitchedSystem::point_in) serves only the system that
+// made it, recognised by id(): not another system, not a copy, not a later system at the
+// same address. Moved, it evaluates as a new Point at the new (t, x) would.
+TEST(SwitchedSystemPoint, KeptPointServesOnlyItsOwnSystem) {
+  std::unique_ptr<SwitchedSystem::Point> cache;
+  const Relay a(0.5), b(0.25);
+  const std::vector<double> x0 = {0.1}, x1 = {-0.2};
+  const std::vector<double> sw = {0.3};
+  std::vector<double> dx(1), expected(1);
+  SwitchedSystem::Point* const first = &a.point_in(cache, 1.0, x0);
+  EXPECT_EQ(&a.point_in(cache, 2.0, x1), first);  // moved, not made again
+  first->rhs(sw, dx);
+  a.rhs(2.0, x1, sw, expected);
+  EXPECT_EQ(dx[0], expected[0]);
+  b.point_in(cache, 2.0, x1).rhs(sw, dx);  // another system: a Point of its own
+  b.rhs(2.0, x1, sw, expected);
+  EXPECT_EQ(dx[0], expected[0]);
+  const Relay copy = a;
+  EXPECT_NE(copy.id(), a.id());
+  // A system made where an earlier one was gets a new id.
+  std::optional<Relay> slot;
+  slot.emplace(0.5);
+  const std::uint64_t earlier = slot->id();
+  slot.reset();
+  slot.emplace(0.75);
+  EXPECT_NE(slot->id(), earlier);
+}
+
 TEST_P(EveryIntegratorEvents, RelayReachesAndSlides) {
   const double a = 0.5;
   const Relay relay(a);

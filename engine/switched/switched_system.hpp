@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <span>
 #include <string_view>
@@ -18,6 +19,10 @@ namespace quadsim {
 class SwitchedSystem {
  public:
   virtual ~SwitchedSystem() = default;
+  // Different for every system object the process makes, copies included: a Point kept
+  // from solve to solve (point_in) recognises its system by it, never by an address,
+  // which a later system may reuse.
+  std::uint64_t id() const { return id_; }
   virtual std::size_t dimension() const = 0;
   virtual std::size_t surface_count() const = 0;
   virtual void rhs(double t, std::span<const double> x, std::span<const double> sw, std::span<double> dxdt) const = 0;
@@ -37,7 +42,7 @@ class SwitchedSystem {
     // surface_rates(t, x, dxdt, S_dot) at the point, bit for bit.
     virtual void surface_rates(std::span<const double> dxdt, std::span<double> S_dot) = 0;
     // Makes this the Point of `system` at (t, x), as system.point(t, x) would, and returns
-    // true; false (and unchanged) when this Point cannot serve `system`.
+    // true; false (and unchanged) when this Point was not made by `system` (by its id()).
     virtual bool move_to(const SwitchedSystem& system, double t, std::span<const double> x) = 0;
   };
   // Default: a Point that calls rhs(t, x, sw).
@@ -55,6 +60,15 @@ class SwitchedSystem {
   // points into S_j = 0 from both sides the trajectory has reached S = S_dot = 0, and its
   // crossings accumulate (docs/event_mode.md §6).
   virtual bool first_order_sliding(std::size_t /*surface*/) const { return true; }
+
+ protected:
+  SwitchedSystem() : id_(next_id()) {}
+  SwitchedSystem(const SwitchedSystem&) : id_(next_id()) {}
+  SwitchedSystem& operator=(const SwitchedSystem&) { return *this; }  // keeps its own id
+
+ private:
+  static std::uint64_t next_id();
+  std::uint64_t id_;
 };
 
 // What happened to a surface at an event; the values are the codes written to files
