@@ -157,13 +157,10 @@ void Rk45Integrator::do_integrate(const OdeSystem& system, double t0, std::span<
       }
 
       const Dopri5& dopri5 = controlled.stepper();  // holds the stages of the accepted step
-      // One reference captured: the std::function keeps it in its own small buffer
-      // instead of allocating once per step.
-      const auto interpolate = [&](double s, std::span<double> out) {
+      const auto dense_output = [&](double s, std::span<double> out) {
         dopri5.calc_state(s, x_interp, x, dxdt, t, x_new, dxdt_new, t_new);
         std::copy(x_interp.begin(), x_interp.end(), out.begin());
       };
-      const StepInterpolant dense_output = [&interpolate](double s, std::span<double> out) { interpolate(s, out); };
       if (handler.on_accepted_step(t, t_new, x_new, dense_output)) return;  // at a root
       x.swap(x_new);
       dxdt.swap(dxdt_new);

@@ -23,23 +23,6 @@ namespace {
 
 using State = std::vector<double>;
 
-// Cubic Hermite on [t, t + dt] with s = (tau - t) / dt:
-//   x(s) = h00 x_a + h10 dt f_a + h01 x_b + h11 dt f_b,
-//   h00 = 2s^3 - 3s^2 + 1, h10 = s^3 - 2s^2 + s, h01 = -2s^3 + 3s^2, h11 = s^3 - s^2.
-struct HermiteStep {
-  double t, dt;
-  const State &x_a, &f_a, &x_b, &f_b;
-  void operator()(double tau, std::span<double> out) const {
-    const double s = (tau - t) / dt;
-    const double s2 = s * s, s3 = s2 * s;
-    const double h00 = 2 * s3 - 3 * s2 + 1, h10 = s3 - 2 * s2 + s;
-    const double h01 = -2 * s3 + 3 * s2, h11 = s3 - s2;
-    for (std::size_t i = 0; i < x_a.size(); ++i) {
-      out[i] = h00 * x_a[i] + h10 * dt * f_a[i] + h01 * x_b[i] + h11 * dt * f_b[i];
-    }
-  }
-};
-
 class Rk4Integrator final : public Integrator {
  public:
   using Integrator::Integrator;
@@ -76,10 +59,18 @@ void Rk4Integrator::do_integrate(const OdeSystem& system, double t0, std::span<c
       stepper.do_step(rhs, x, dxdt, t, x_new, dt);
       rhs(x_new, dxdt_new, t_new);
 
-      // The step's interpolant captures one reference, so that the std::function keeps it
-      // in its own small buffer instead of allocating once per step.
-      const HermiteStep step{t, dt, x, dxdt, x_new, dxdt_new};
-      const StepInterpolant hermite = [&step](double tau, std::span<double> out) { step(tau, out); };
+      // Cubic Hermite on [t, t_new] with s = (tau - t) / dt:
+      //   x(s) = h00 x_a + h10 dt f_a + h01 x_b + h11 dt f_b,
+      //   h00 = 2s^3 - 3s^2 + 1, h10 = s^3 - 2s^2 + s, h01 = -2s^3 + 3s^2, h11 = s^3 - s^2.
+      const auto hermite = [&](double tau, std::span<double> out) {
+        const double s = (tau - t) / dt;
+        const double s2 = s * s, s3 = s2 * s;
+        const double h00 = 2 * s3 - 3 * s2 + 1, h10 = s3 - 2 * s2 + s;
+        const double h01 = -2 * s3 + 3 * s2, h11 = s3 - s2;
+        for (std::size_t i = 0; i < n; ++i) {
+          out[i] = h00 * x[i] + h10 * dt * dxdt[i] + h01 * x_new[i] + h11 * dt * dxdt_new[i];
+        }
+      };
       if (handler.on_accepted_step(t, t_new, x_new, hermite)) return;  // at a root
       x.swap(x_new);
       dxdt.swap(dxdt_new);

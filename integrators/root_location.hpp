@@ -4,7 +4,8 @@
 // sample the requested output times on it, record the step. CVODE does all of this
 // itself (CVodeRootInit, CVodeGetDky).
 
-#include <functional>
+#include <concepts>
+#include <type_traits>
 #include <optional>
 #include <span>
 #include <string_view>
@@ -15,8 +16,24 @@
 
 namespace quadsim {
 
-// x(t) for t in the current accepted step [t_a, t_b] (dense output / Hermite cubic).
-using StepInterpolant = std::function<void(double t, std::span<double> x)>;
+// x(t) for t in the current accepted step [t_a, t_b] (dense output / Hermite cubic): a
+// reference to the integrator's callable f(t, x), valid while the step is handled (it is
+// never stored). Not a std::function, which would allocate for every step whose callable
+// captures more than two pointers.
+class StepInterpolant {
+ public:
+  template <class F>
+    requires(!std::is_same_v<std::remove_cv_t<F>, StepInterpolant> && std::invocable<F&, double, std::span<double>>)
+  StepInterpolant(F& f)  // implicit, as the callable is passed where one is expected
+      : object_(&f), call_([](const void* object, double t, std::span<double> x) {
+          (*static_cast<F*>(const_cast<void*>(object)))(t, x);
+        }) {}
+  void operator()(double t, std::span<double> x) const { call_(object_, t, x); }
+
+ private:
+  const void* object_;
+  void (*call_)(const void*, double, std::span<double>);
+};
 
 // The system as odeint's callable sys(x, dxdt, t), counting evaluations in
 // stats.rhs_evals (rk45, rk4).
