@@ -37,7 +37,8 @@ def names_of(binary, flt):
 
 
 def compare_each(args):
-    names = [n for n in names_of(args.old, args.filter) if n in set(names_of(args.new, args.filter))]
+    in_new = set(names_of(args.new, args.filter))
+    names = [n for n in names_of(args.old, args.filter) if n in in_new]
     min_time = args.min_time if args.min_time is not None else "0.1"
     width = max(len(n) for n in names) if names else 10
     print(f"{'benchmark':<{width}}  {'old':>12}  {'new':>12}  {'new/old':>8}  {'pairs':>8}   "

@@ -126,11 +126,9 @@ namespace {
 // +-1: the kernel's own results there, tested), or the kernel's.
 Pair tanh_pair(__m128d x) {
   const __m128d a = Sse2::abs({x}).v;
-  const __m128d trivial = _mm_or_pd(_mm_cmpge_pd(a, _mm_set1_pd(kCap)), _mm_cmpeq_pd(a, _mm_setzero_pd()));
-  if (_mm_movemask_pd(trivial) == 3) {
-    const __m128d zero = _mm_cmpeq_pd(a, _mm_setzero_pd());
+  const __m128d zero = _mm_cmpeq_pd(a, _mm_setzero_pd());
+  if (_mm_movemask_pd(_mm_or_pd(_mm_cmpge_pd(a, _mm_set1_pd(kCap)), zero)) == 3)
     return Sse2::with_sign_of({_mm_andnot_pd(zero, _mm_set1_pd(1.0))}, {x});
-  }
   return tanh_kernel<Sse2>({x});
 }
 
