@@ -135,31 +135,87 @@ std::size_t zero_crossings(std::span<const double> values, double zero_band) {
   return crossings;
 }
 
-double spectral_share_above(std::span<const double> values, double dt, double cutoff_hz) {
+namespace {
+
+void check_spectral_arguments(double dt, double cutoff_hz) {
   if (!(dt > 0.0) || !(cutoff_hz > 0.0))
     throw std::invalid_argument(
         fmt::format("spectral_share_above: need dt > 0 and cutoff_hz > 0, got dt = {} s, cutoff = {} Hz", dt,
                     cutoff_hz));
-  const std::size_t n = values.size();
-  if (n < 2) return 0.0;
+}
+
+double mean_of(std::span<const double> values) {
   double mean = 0.0;
   for (const double v : values) mean += v;
-  mean /= static_cast<double>(n);
-  std::vector<double> detrended(values.begin(), values.end());
-  for (double& v : detrended) v -= mean;
+  return mean / static_cast<double>(values.size());
+}
 
-  Eigen::FFT<double> fft;
-  std::vector<std::complex<double>> spectrum;
-  fft.fwd(spectrum, detrended);  // full spectrum of n bins (HalfSpectrum not set)
+}  // namespace
 
-  double total = 0.0, above = 0.0;
-  const double bin_hz = 1.0 / (static_cast<double>(n) * dt);
-  for (std::size_t k = 1; k < spectrum.size(); ++k) {
-    const double energy = std::norm(spectrum[k]);
-    total += energy;
-    if (static_cast<double>(std::min(k, n - k)) * bin_hz > cutoff_hz) above += energy;
+double spectral_share_above(std::span<const double> values, double dt, double cutoff_hz) {
+  const std::span<const double> one[1] = {values};
+  return spectral_shares_above(one, dt, cutoff_hz)[0];
+}
+
+std::vector<double> spectral_shares_above(std::span<const std::span<const double>> signals, double dt,
+                                          double cutoff_hz) {
+  check_spectral_arguments(dt, cutoff_hz);
+  std::vector<double> shares(signals.size(), 0.0);
+  if (signals.empty()) return shares;
+  const std::size_t n = signals[0].size();
+  for (const auto& s : signals)
+    if (s.size() != n)
+      throw std::invalid_argument(
+          fmt::format("spectral_shares_above: signals of {} and {} samples: expected equal lengths", n, s.size()));
+  if (n < 2) return shares;
+
+  // Two real signals a, b per complex transform of z = a + i b: with Z_k its DFT,
+  //   A_k = (Z_k + conj Z_{n-k}) / 2,  B_k = (Z_k - conj Z_{n-k}) / (2i),
+  // so |A_k|^2 = |Z_k + conj Z_{n-k}|^2 / 4 and |B_k|^2 = |Z_k - conj Z_{n-k}|^2 / 4
+  // (the factor 1/4 cancels in the share). The transform's round-off is relative to
+  // the pair's larger signal, so each signal enters scaled to unit RMS (the share does
+  // not depend on the scale): both then see the round-off a transform of their own
+  // would. A constant signal (zero after removing its mean) has share 0 and takes no
+  // part. One plan serves every transform.
+  std::vector<std::vector<double>> scaled;
+  std::vector<std::size_t> index;
+  for (std::size_t s = 0; s < signals.size(); ++s) {
+    const double mean = mean_of(signals[s]);
+    std::vector<double> v(signals[s].begin(), signals[s].end());
+    double squares = 0.0;
+    for (double& x : v) {
+      x -= mean;
+      squares += x * x;
+    }
+    if (!(squares > 0.0)) continue;
+    const double scale = 1.0 / std::sqrt(squares / static_cast<double>(n));
+    for (double& x : v) x *= scale;
+    scaled.push_back(std::move(v));
+    index.push_back(s);
   }
-  return total > 0.0 ? above / total : 0.0;
+  Eigen::FFT<double> fft;
+  std::vector<std::complex<double>> z(n), spectrum;
+  const double bin_hz = 1.0 / (static_cast<double>(n) * dt);
+  for (std::size_t first = 0; first < scaled.size(); first += 2) {
+    const bool pair = first + 1 < scaled.size();
+    for (std::size_t i = 0; i < n; ++i) z[i] = {scaled[first][i], pair ? scaled[first + 1][i] : 0.0};
+    fft.fwd(spectrum, z);
+    double total_a = 0.0, above_a = 0.0, total_b = 0.0, above_b = 0.0;
+    for (std::size_t k = 1; k < n; ++k) {
+      const std::complex<double> mirror = std::conj(spectrum[n - k]);
+      const double energy_a = std::norm(spectrum[k] + mirror);
+      const double energy_b = std::norm(spectrum[k] - mirror);
+      total_a += energy_a;
+      total_b += energy_b;
+      if (static_cast<double>(std::min(k, n - k)) * bin_hz > cutoff_hz) {
+        above_a += energy_a;
+        above_b += energy_b;
+      }
+    }
+    shares[index[first]] = total_a > 0.0 ? above_a / total_a : 0.0;
+    if (pair) shares[index[first + 1]] = total_b > 0.0 ? above_b / total_b : 0.0;
+  }
+  return shares;
 }
 
 TrackingMetrics tracking_metrics(const RunResult& run, Window window) {
@@ -213,8 +269,11 @@ ChatteringMetrics chattering_metrics(const RunResult& run, Window window, double
         throw std::invalid_argument(fmt::format(
             "chattering_metrics: output grid not uniform in [{}, {}] s: step {} s at t = {} s, mean {} s", window.t_a,
             window.t_b, run.t[i] - run.t[i - 1], run.t[i], dt));
-    for (std::size_t k = 0; k < 4; ++k)
-      m.control_high_frequency_share[k] = spectral_share_above(column(run.control, k, r), dt, cutoff_hz);
+    std::vector<double> controls[4];
+    std::span<const double> signals[4];
+    for (std::size_t k = 0; k < 4; ++k) signals[k] = controls[k] = column(run.control, k, r);
+    const std::vector<double> shares = spectral_shares_above(signals, dt, cutoff_hz);
+    std::copy(shares.begin(), shares.end(), m.control_high_frequency_share.begin());
   }
   return m;
 }

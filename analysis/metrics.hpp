@@ -14,6 +14,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "engine/scenario.hpp"
 #include "engine/simulation.hpp"
@@ -142,5 +143,10 @@ std::size_t zero_crossings(std::span<const double> values, double zero_band = 0.
 // the bins whose frequency min(k, n - k) / (n dt) exceeds cutoff_hz, relative to all
 // bins except DC. 0 for a constant signal.
 double spectral_share_above(std::span<const double> values, double dt, double cutoff_hz);
+
+// spectral_share_above of each of several signals of one length, two per complex
+// transform (half the transforms of one call per signal; the same shares to round-off).
+std::vector<double> spectral_shares_above(std::span<const std::span<const double>> signals, double dt,
+                                          double cutoff_hz);
 
 }  // namespace quadsim

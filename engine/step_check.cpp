@@ -15,19 +15,44 @@ namespace quadsim {
 
 namespace {
 
-// |R(z)| of classical RK4.
-double rk4_amplification(std::complex<double> z) {
-  return std::abs(1.0 + z * (1.0 + z * (0.5 + z * (1.0 / 6.0 + z / 24.0))));
-}
+// |R(r e^{i theta})|^2 - 1 of classical RK4 as a real polynomial in r: with
+// R(z) = sum_k z^k / k! (k = 0..4),
+//   |R|^2 = sum_{j,k} r^{j+k} cos((j - k) theta) / (j! k!),
+// so the coefficient of r^m (m = 1..8) sums cos((j - k) theta) / (j! k!) over j + k = m.
+// Real arithmetic only: the walk below evaluates it a few hundred times per eigenvalue,
+// where complex products and an abs (hypot) each time cost a millisecond of a paper run.
+class Rk4AmplificationSquared {
+ public:
+  explicit Rk4AmplificationSquared(double theta) {
+    constexpr double kInverseFactorial[5] = {1.0, 1.0, 1.0 / 2.0, 1.0 / 6.0, 1.0 / 24.0};
+    double cos_d[5];
+    for (int d = 0; d < 5; ++d) cos_d[d] = std::cos(d * theta);
+    for (int m = 1; m <= 8; ++m) {
+      double c = 0.0;
+      for (int j = std::max(0, m - 4); j <= std::min(4, m); ++j)
+        c += cos_d[std::abs(2 * j - m)] * kInverseFactorial[j] * kInverseFactorial[m - j];
+      coefficient_[m - 1] = c;
+    }
+  }
+  // |R(r e^{i theta})|^2 - 1
+  double excess(double r) const {
+    double p = coefficient_[7];
+    for (int m = 6; m >= 0; --m) p = p * r + coefficient_[m];
+    return p * r;
+  }
+
+ private:
+  double coefficient_[8];
+};
 
 }  // namespace
 
 double rk4_stability_radius(double theta) {
-  const std::complex<double> direction = std::polar(1.0, theta);
+  const Rk4AmplificationSquared amplification(theta);
   // Walk out until |R| exceeds 1, then bisect the crossing.
   double inside = 0.0, outside = 0.0;
   for (double r = 0.01; r <= 4.0; r += 0.01) {
-    if (rk4_amplification(r * direction) > 1.0) {
+    if (amplification.excess(r) > 0.0) {
       outside = r;
       break;
     }
@@ -36,7 +61,7 @@ double rk4_stability_radius(double theta) {
   if (outside == 0.0) return inside;
   for (int i = 0; i < 60; ++i) {
     const double mid = 0.5 * (inside + outside);
-    (rk4_amplification(mid * direction) > 1.0 ? outside : inside) = mid;
+    (amplification.excess(mid) > 0.0 ? outside : inside) = mid;
   }
   return inside;
 }

@@ -13,8 +13,6 @@
 #include <cmath>
 #include <vector>
 
-#include <boost/numeric/odeint/stepper/runge_kutta4.hpp>
-
 #include "integrators/integrator.hpp"
 #include "integrators/root_location.hpp"
 
@@ -40,13 +38,29 @@ void Rk4Integrator::do_integrate(const OdeSystem& system, double t0, std::span<c
 
   auto rhs = counted_rhs(system, result.stats);
 
-  boost::numeric::odeint::runge_kutta4<State> stepper;
   const std::size_t n = x0.size();
-  State x(x0.begin(), x0.end()), dxdt(n), x_new(n), dxdt_new(n);
+  State x(x0.begin(), x0.end()), dxdt(n), x_new(n), dxdt_new(n), x_stage(n), k2(n), k3(n), k4(n);
   rhs(x, dxdt, t0);
+  double t = t0;
+
+  // One step of the tableau above, k1 = dxdt. The stage weights are a_ij dt and the
+  // stage times t + c_i dt, and each sum runs in the tableau's order, as Boost.Odeint's
+  // generic runge_kutta4 computes them, so the steps are the same to the last bit.
+  const auto step = [&](double dt) {
+    const double half = 0.5 * dt;  // a21 = a32 = c2 = c3 = 1/2
+    const double t_half = t + half;
+    for (std::size_t i = 0; i < n; ++i) x_stage[i] = x[i] + half * dxdt[i];
+    rhs(x_stage, k2, t_half);
+    for (std::size_t i = 0; i < n; ++i) x_stage[i] = x[i] + half * k2[i];
+    rhs(x_stage, k3, t_half);
+    for (std::size_t i = 0; i < n; ++i) x_stage[i] = x[i] + dt * k3[i];  // a43 = c4 = 1
+    rhs(x_stage, k4, t + dt);
+    const double sixth = (1.0 / 6.0) * dt, third = (1.0 / 3.0) * dt;  // b = 1/6, 1/3, 1/3, 1/6
+    for (std::size_t i = 0; i < n; ++i)
+      x_new[i] = x[i] + sixth * dxdt[i] + third * k2[i] + third * k3[i] + sixth * k4[i];
+  };
 
   const double h = opts.h;
-  double t = t0;
   handler.run([&] {
     for (long k = 1; t < t_end; ++k) {
       handler.check_step_budget(t, t_end);
@@ -56,7 +70,7 @@ void Rk4Integrator::do_integrate(const OdeSystem& system, double t0, std::span<c
       if (t_new >= t_end - 1e-9 * h) t_new = t_end;
       const double dt = t_new - t;
 
-      stepper.do_step(rhs, x, dxdt, t, x_new, dt);
+      step(dt);
       rhs(x_new, dxdt_new, t_new);
 
       // Cubic Hermite on [t, t_new] with s = (tau - t) / dt:

@@ -12,6 +12,7 @@
 #include <cstring>
 #include <string_view>
 #include <system_error>
+#include <unordered_map>
 
 #include <fmt/format.h>
 
@@ -345,14 +346,41 @@ struct ResultsFile::Impl {
   int compression = 0;  // deflate level of numeric datasets, 0 = none
   FileHandle file;
   bool committed = false;
+  // Datasets appended to, kept open from their first append until commit: a run appends
+  // to each of its datasets once per chunk, and opening and closing one cost more than
+  // writing a chunk of rows (docs/performance.md §5).
+  std::unordered_map<std::string, DatasetHandle> appending;
 
   ~Impl() {
+    appending.clear();  // first: HDF5 keeps a file open while any of its objects is
     file.reset();  // after a failed write its close fails too; the id is not touched again
     if (!committed && !temporary_path.empty()) {
       std::error_code ignored;
       fs::remove(temporary_path, ignored);
       unregister_temporary(temporary_path);
     }
+  }
+
+  // How a dataset is opened for appending. No chunk cache: without one HDF5 writes the
+  // rows of an uncompressed dataset straight to the file instead of copying them into
+  // chunk buffers it allocates, fills and frees (docs/performance.md §5); the appends
+  // write whole chunks where they can. Compressed chunks are still assembled in a buffer.
+  static PropListHandle append_access(const std::string& where) {
+    PropListHandle dapl(check_id(H5Pcreate(H5P_DATASET_ACCESS), "H5Pcreate", where));
+    check_status(H5Pset_chunk_cache(dapl.get(), 0, 0, H5D_CHUNK_CACHE_W0_DEFAULT), "H5Pset_chunk_cache", where);
+    return dapl;
+  }
+
+  // The dataset at dataset_path, kept open for appending since its creation or its first
+  // append.
+  hid_t appendable(const std::string& dataset_path, const std::string& where) {
+    const auto found = appending.find(dataset_path);
+    if (found != appending.end()) return found->second.get();
+    const PropListHandle dapl = append_access(where);
+    DatasetHandle dataset(check_id(H5Dopen2(file.get(), dataset_path.c_str(), dapl.get()), "H5Dopen2", where));
+    const hid_t id = dataset.get();
+    appending.emplace(dataset_path, std::move(dataset));
+    return id;
   }
 
   std::string where(std::string_view object) const { return location(final_path, object); }
@@ -514,25 +542,20 @@ void ResultsFile::create_appendable(const std::string& dataset_path, ElementType
     string_type = utf8_string_type(where);
     file_type = string_type.get();
   }
-  const DatasetHandle dataset(check_id(
-      H5Dcreate2(group.get(), name.c_str(), file_type, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
+  const PropListHandle dapl = Impl::append_access(where);
+  DatasetHandle dataset(check_id(
+      H5Dcreate2(group.get(), name.c_str(), file_type, space.get(), H5P_DEFAULT, dcpl.get(), dapl.get()),
       "H5Dcreate2", where));
   write_attributes(dataset.get(), attributes, where);
+  impl_->appending.insert_or_assign(dataset_path, std::move(dataset));  // the appends follow
 }
 
 namespace {
 
 // Grows the dataset by values_count / cols rows and writes memory (of memory_type) there.
-void append_rows(hid_t file, const std::string& dataset_path, const std::string& where, hid_t memory_type,
-                 const void* values, std::size_t values_count) {
-  // No chunk cache: the dataset is closed again after this one write, which would flush
-  // the cache anyway, and without one HDF5 writes the rows of an uncompressed dataset
-  // straight to the file instead of copying them into chunk buffers it allocates, fills
-  // and frees (docs/performance.md §5). Compressed chunks are still assembled in a buffer.
-  const PropListHandle dapl(check_id(H5Pcreate(H5P_DATASET_ACCESS), "H5Pcreate", where));
-  check_status(H5Pset_chunk_cache(dapl.get(), 0, 0, H5D_CHUNK_CACHE_W0_DEFAULT), "H5Pset_chunk_cache", where);
-  const DatasetHandle dataset(check_id(H5Dopen2(file, dataset_path.c_str(), dapl.get()), "H5Dopen2", where));
-  std::vector<hsize_t> dims = dataset_dims(dataset.get(), where);
+void append_rows(hid_t dataset, const std::string& where, hid_t memory_type, const void* values,
+                 std::size_t values_count) {
+  std::vector<hsize_t> dims = dataset_dims(dataset, where);
   const hsize_t cols = dims.size() == 2 ? dims[1] : 1;
   if (cols == 0 || values_count % cols != 0)
     throw ResultsFileError(fmt::format("append to {}: {} values do not fill rows of {}", where, values_count, cols));
@@ -542,13 +565,13 @@ void append_rows(hid_t file, const std::string& dataset_path, const std::string&
   start[0] = dims[0];
   count[0] = rows;
   dims[0] += rows;
-  check_status(H5Dset_extent(dataset.get(), dims.data()), "H5Dset_extent", where);
-  const DataspaceHandle file_space(check_id(H5Dget_space(dataset.get()), "H5Dget_space", where));
+  check_status(H5Dset_extent(dataset, dims.data()), "H5Dset_extent", where);
+  const DataspaceHandle file_space(check_id(H5Dget_space(dataset), "H5Dget_space", where));
   check_status(H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr),
                "H5Sselect_hyperslab", where);
   const DataspaceHandle memory_space(check_id(H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr),
                                               "H5Screate_simple", where));
-  check_status(H5Dwrite(dataset.get(), memory_type, memory_space.get(), file_space.get(), H5P_DEFAULT, values),
+  check_status(H5Dwrite(dataset, memory_type, memory_space.get(), file_space.get(), H5P_DEFAULT, values),
                "H5Dwrite", where);
 }
 
@@ -557,16 +580,16 @@ void append_rows(hid_t file, const std::string& dataset_path, const std::string&
 void ResultsFile::append(const std::string& dataset_path, std::span<const double> values) {
   impl_->require_open("append");
   silence_hdf5_errors();
-  append_rows(impl_->file.get(), dataset_path, impl_->where(dataset_path), H5T_NATIVE_DOUBLE, values.data(),
-              values.size());
+  const std::string where = impl_->where(dataset_path);
+  append_rows(impl_->appendable(dataset_path, where), where, H5T_NATIVE_DOUBLE, values.data(), values.size());
 }
 
 void ResultsFile::append(const std::string& dataset_path, std::span<const long> values) {
   impl_->require_open("append");
   silence_hdf5_errors();
   const std::vector<long long> wide(values.begin(), values.end());
-  append_rows(impl_->file.get(), dataset_path, impl_->where(dataset_path), H5T_NATIVE_LLONG, wide.data(),
-              wide.size());
+  const std::string where = impl_->where(dataset_path);
+  append_rows(impl_->appendable(dataset_path, where), where, H5T_NATIVE_LLONG, wide.data(), wide.size());
 }
 
 void ResultsFile::append(const std::string& dataset_path, const std::vector<std::string>& values) {
@@ -577,7 +600,7 @@ void ResultsFile::append(const std::string& dataset_path, const std::vector<std:
   pointers.reserve(values.size());
   for (const std::string& text : values) pointers.push_back(text.c_str());
   const TypeHandle type = utf8_string_type(where);
-  append_rows(impl_->file.get(), dataset_path, where, type.get(), pointers.data(), pointers.size());
+  append_rows(impl_->appendable(dataset_path, where), where, type.get(), pointers.data(), pointers.size());
 }
 
 void ResultsFile::flush() {
@@ -597,6 +620,8 @@ void ResultsFile::commit() {
   impl_->require_open("commit");
   silence_hdf5_errors();
   const std::string where = impl_->where("/");
+  // The datasets first: the file closes (and is complete on disk) only with its last object.
+  impl_->appending.clear();
   // A failed close (a full disk) leaves the id unusable: it is released, never closed again.
   if (H5Fclose(impl_->file.release()) < 0) fail("H5Fclose", where);
   const fs::path& final_path = impl_->final_path;

@@ -10,6 +10,8 @@
 
 #include <gtest/gtest.h>
 
+#include <boost/numeric/odeint/stepper/runge_kutta4.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -719,6 +721,45 @@ TEST(Rk4, MeasuredOrderIsFour) {
       std::cos(4.0));
   EXPECT_GE(oscillator_error_h / oscillator_error_h2, 14.0);
   EXPECT_LE(oscillator_error_h / oscillator_error_h2, 18.0);
+}
+
+// A forced Van der Pol oscillator: nonlinear and time-dependent, so that every stage's
+// state and time enter the result.
+class ForcedVanDerPol final : public OdeSystem {
+ public:
+  std::size_t dimension() const override { return 2; }
+  void rhs(double t, std::span<const double> x, std::span<double> dxdt) const override {
+    dxdt[0] = x[1];
+    dxdt[1] = 1.5 * (1.0 - x[0] * x[0]) * x[1] - x[0] + std::sin(3.0 * t);
+  }
+};
+
+TEST(Rk4, StepsAreThoseOfBoostOdeintsRunge_kutta4BitForBit) {
+  // The engine's rk4 writes the classical tableau out; Boost.Odeint's runge_kutta4 on the
+  // same grid t0 + k h is the independent implementation it must equal, bit for bit.
+  const double t0 = 0.3, h = 0.01;
+  const int steps = 500;
+  const double t_end = t0 + steps * h;
+  const ForcedVanDerPol system;
+  const IntegrationResult result = run("rk4", IntegratorOptions{.h = h}, system, t0, {2.0, -0.5}, t_end);
+
+  using State = std::vector<double>;
+  const auto sys = [&](const State& x, State& dxdt, double t) { system.rhs(t, x, dxdt); };
+  boost::numeric::odeint::runge_kutta4<State> stepper;
+  State x = {2.0, -0.5}, dxdt(2), x_new(2);
+  double t = t0;
+  for (int k = 1; k <= steps; ++k) {
+    const double t_new = k == steps ? t_end : t0 + k * h;
+    sys(x, dxdt, t);
+    stepper.do_step(sys, x, dxdt, t, x_new, t_new - t);
+    x = x_new;
+    t = t_new;
+  }
+  ASSERT_EQ(result.stop, StopReason::kReachedEnd);
+  ASSERT_EQ(result.x_stop.size(), 2u);
+  EXPECT_EQ(result.x_stop[0], x[0]);
+  EXPECT_EQ(result.x_stop[1], x[1]);
+  EXPECT_EQ(result.stats.rhs_evals, 4 * steps + 1);
 }
 
 TEST(Rk4, HermiteOutputIsFourthOrderToo) {

@@ -191,6 +191,43 @@ TEST(ChatteringMetrics, SpectralShareMatchesAPlainDft) {
   }
 }
 
+TEST(ChatteringMetrics, SpectralSharesOfSeveralSignalsMatchAPlainDftEach) {
+  // Two signals per complex transform: each share as the plain DFT of that signal alone,
+  // for an even and an odd count of signals (the last one then has no partner).
+  std::mt19937 rng(20261220);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  for (const std::size_t count : {1u, 2u, 3u, 4u}) {
+    const std::size_t n = 1001;
+    std::vector<std::vector<double>> values(count, std::vector<double>(n));
+    std::vector<std::span<const double>> signals;
+    for (std::size_t s = 0; s < count; ++s) {
+      // Different frequencies, offsets and noise levels, so that a mixed-up pair shows.
+      for (std::size_t i = 0; i < n; ++i)
+        values[s][i] = 3.0 * s + std::sin((0.02 + 0.2 * s) * i) + (0.1 + 0.4 * s) * noise(rng);
+      signals.push_back(values[s]);
+    }
+    const std::vector<double> shares = spectral_shares_above(signals, 0.01, 5.0);
+    ASSERT_EQ(shares.size(), count);
+    for (std::size_t s = 0; s < count; ++s)
+      EXPECT_NEAR(shares[s], naive_share_above(values[s], 0.01, 5.0), 1e-12) << count << " signals, #" << s;
+  }
+  // A constant partner has share 0 and leaves the other one's share as it is.
+  std::vector<double> wave(500), flat(500, 4.0);
+  for (std::size_t i = 0; i < wave.size(); ++i) wave[i] = std::sin(2.0 * i);
+  const std::span<const double> pair[2] = {wave, flat};
+  const std::vector<double> shares = spectral_shares_above(pair, 0.01, 5.0);
+  EXPECT_NEAR(shares[0], naive_share_above(wave, 0.01, 5.0), 1e-12);
+  EXPECT_EQ(shares[1], 0.0);
+  // A partner 1e10 times smaller: its share as if it had a transform of its own.
+  std::vector<double> tiny(500);
+  for (std::size_t i = 0; i < tiny.size(); ++i) tiny[i] = 1e-10 * (std::sin(0.3 * i) + 0.5 * noise(rng));
+  const std::span<const double> unequal_scale[2] = {wave, tiny};
+  EXPECT_NEAR(spectral_shares_above(unequal_scale, 0.01, 5.0)[1], naive_share_above(tiny, 0.01, 5.0), 1e-12);
+  const std::vector<double> short_one(499, 1.0);
+  const std::span<const double> unequal[2] = {wave, short_one};
+  EXPECT_THROW(spectral_shares_above(unequal, 0.01, 5.0), std::invalid_argument);
+}
+
 TEST(StateAccuracy, KnownOffsetsPerState) {
   RunResult reference = zero_run(20.0, 0.01);
   for (std::size_t c = 0; c < 12; ++c)
