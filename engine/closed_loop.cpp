@@ -135,8 +135,11 @@ void ClosedLoop::rhs(double t, std::span<const double> x, std::span<double> dxdt
   rhs_with_switch(t, x, dxdt, nullptr);
 }
 
-void ClosedLoop::rhs_with_switch(double t, std::span<const double> x, std::span<double> dxdt,
-                                 const SwitchValues* sw) const {
+// One function: every call below is inlined, down to the controller's, the actuator's
+// and the plant's parts (their headers define them), so that Prepared and Evaluation live
+// in registers rather than in memory between the parts (docs/performance.md §9).
+[[gnu::flatten]] void ClosedLoop::rhs_with_switch(double t, std::span<const double> x, std::span<double> dxdt,
+                                                  const SwitchValues* sw) const {
   Prepared p;
   prepare(t, x, p);
   Evaluation e;
@@ -144,8 +147,8 @@ void ClosedLoop::rhs_with_switch(double t, std::span<const double> x, std::span<
   derivatives(p, e, x, dxdt);
 }
 
-void ClosedLoop::rhs_prepared(const Prepared& p, std::span<const double> x, const SwitchValues& sw,
-                              std::span<double> dxdt) const {
+[[gnu::flatten]] void ClosedLoop::rhs_prepared(const Prepared& p, std::span<const double> x, const SwitchValues& sw,
+                                               std::span<double> dxdt) const {
   Evaluation e;
   finish(p, &sw, e);
   derivatives(p, e, x, dxdt);

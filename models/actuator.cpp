@@ -8,37 +8,6 @@ namespace quadsim {
 Actuator::Actuator(const ActuatorParams& params, const QuadrotorParams& vehicle)
     : params_(params), vehicle_(vehicle), allocation_(vehicle) {}
 
-ActuatorOutput Actuator::apply(const Inputs& commanded, std::span<const double> rotor_state) const {
-  ActuatorOutput out;
-  switch (params_.kind) {
-    case ActuatorKind::kIdeal:
-      out.applied = commanded;
-      out.rotor_speeds = allocation_.rotor_speeds(commanded);
-      break;
-    case ActuatorKind::kSaturated: {
-      const RotorSpeeds raw = allocation_.rotor_speeds(commanded);
-      std::array<double, 4> squared{};
-      for (int i = 0; i < 4; ++i) {
-        out.rotor_speeds[i] = std::clamp(raw[i], params_.omega_min, params_.omega_max);
-        squared[i] = out.rotor_speeds[i] * out.rotor_speeds[i];
-      }
-      out.applied = allocation_.inputs_from_squared_speeds(squared);
-      break;
-    }
-    case ActuatorKind::kDcMotor: {
-      std::array<double, 4> squared{};
-      for (int i = 0; i < 4; ++i) {
-        out.rotor_speeds[i] = rotor_state[i];
-        squared[i] = rotor_state[i] * rotor_state[i];
-      }
-      out.applied = allocation_.inputs_from_squared_speeds(squared);
-      break;
-    }
-  }
-  out.residual = rotor_speed_residual(out.rotor_speeds);
-  return out;
-}
-
 double Actuator::motor_voltage(double omega, double omega_star) const {
   const DcMotorParams& mp = params_.motor;
   // V = (beta0 + beta1 Om* + beta2 Om*^2 + k_m (Om* - Om)) / b: feed-forward of the

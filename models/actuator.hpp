@@ -1,6 +1,7 @@
 #pragma once
 // Actuator models (docs/model.md §3.4): how commanded inputs become applied inputs and rotor speeds.
 
+#include <algorithm>
 #include <array>
 #include <span>
 
@@ -47,5 +48,37 @@ class Actuator {
   QuadrotorParams vehicle_;
   RotorAllocation allocation_;
 };
+
+// Defined here, as the right-hand side's part (docs/performance.md §9).
+inline ActuatorOutput Actuator::apply(const Inputs& commanded, std::span<const double> rotor_state) const {
+  ActuatorOutput out;
+  switch (params_.kind) {
+    case ActuatorKind::kIdeal:
+      out.applied = commanded;
+      out.rotor_speeds = allocation_.rotor_speeds(commanded);
+      break;
+    case ActuatorKind::kSaturated: {
+      const RotorSpeeds raw = allocation_.rotor_speeds(commanded);
+      std::array<double, 4> squared{};
+      for (int i = 0; i < 4; ++i) {
+        out.rotor_speeds[i] = std::clamp(raw[i], params_.omega_min, params_.omega_max);
+        squared[i] = out.rotor_speeds[i] * out.rotor_speeds[i];
+      }
+      out.applied = allocation_.inputs_from_squared_speeds(squared);
+      break;
+    }
+    case ActuatorKind::kDcMotor: {
+      std::array<double, 4> squared{};
+      for (int i = 0; i < 4; ++i) {
+        out.rotor_speeds[i] = rotor_state[i];
+        squared[i] = rotor_state[i] * rotor_state[i];
+      }
+      out.applied = allocation_.inputs_from_squared_speeds(squared);
+      break;
+    }
+  }
+  out.residual = rotor_speed_residual(out.rotor_speeds);
+  return out;
+}
 
 }  // namespace quadsim

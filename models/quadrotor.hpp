@@ -2,6 +2,7 @@
 // The 12-state quadrotor plant of docs/model.md §3 and the rotor allocation.
 // State order (docs/model.md §1): phi, phi_dot, theta, theta_dot, psi, psi_dot, x, x_dot, y, y_dot, z, z_dot.
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 
@@ -50,7 +51,7 @@ inline AttitudeTrig attitude_trig(double phi, double theta, double psi) {
 inline double friction_term(Friction friction, double v) { return friction == Friction::kOdd ? v * (v < 0 ? -v : v) : v * v; }
 
 // Om = Om1 - Om2 + Om3 - Om4, the rotor speed residual of the gyroscopic term.
-double rotor_speed_residual(const RotorSpeeds& omega);
+inline double rotor_speed_residual(const RotorSpeeds& omega) { return omega[0] - omega[1] + omega[2] - omega[3]; }
 
 class Quadrotor {
  public:
@@ -75,5 +76,48 @@ class Quadrotor {
   ModelCoefficients c_;
   Friction friction_;
 };
+
+
+// Defined here, as the right-hand side's part (docs/performance.md §9).
+inline Inputs RotorAllocation::inputs_from_squared_speeds(const std::array<double, 4>& s) const {
+  Inputs u{};
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j) u[i] += a_[i][j] * s[j];
+  return u;
+}
+
+inline std::array<double, 4> RotorAllocation::squared_speeds(const Inputs& u) const {
+  // The rows of A^-1 written out (each row has one zero), summed in the order of the
+  // matrix product.
+  return {p4_ * u[0] - p2_ * u[1] + d4_ * u[3], p4_ * u[0] - p2_ * u[2] - d4_ * u[3],
+          p4_ * u[0] + p2_ * u[1] + d4_ * u[3], p4_ * u[0] + p2_ * u[2] - d4_ * u[3]};
+}
+
+inline RotorSpeeds RotorAllocation::rotor_speeds(const Inputs& u) const {
+  const auto s = squared_speeds(u);
+  return {std::sqrt(std::max(s[0], 0.0)), std::sqrt(std::max(s[1], 0.0)), std::sqrt(std::max(s[2], 0.0)),
+          std::sqrt(std::max(s[3], 0.0))};
+}
+
+inline void Quadrotor::derivatives(const PlantState& s, const AttitudeTrig& trig, const Inputs& u, double om,
+                            const std::array<double, 6>& d, PlantState& dx) const {
+  using namespace plant_index;
+  const double p = s[kPhiDot], q = s[kThetaDot], r = s[kPsiDot];
+  const double cphi = trig.cphi, sphi = trig.sphi, cth = trig.cth, sth = trig.sth, cpsi = trig.cpsi, spsi = trig.spsi;
+  const double thrust_acc = u[0] / params_.m;  // U1/m (m/s^2)
+
+  dx[kPhi] = p;
+  dx[kPhiDot] = c_.a1 * q * r + c_.a2 * friction_term(p) + c_.a3 * om * q + c_.b1 * u[1] + d[0];
+  dx[kTheta] = q;
+  dx[kThetaDot] = c_.a4 * p * r + c_.a5 * friction_term(q) + c_.a6 * om * p + c_.b2 * u[2] + d[1];
+  dx[kPsi] = r;
+  dx[kPsiDot] = c_.a7 * p * q + c_.a8 * friction_term(r) + c_.b3 * u[3] + d[2];
+  dx[kX] = s[kXDot];
+  dx[kXDot] = c_.a9 * s[kXDot] + (cphi * sth * cpsi + sphi * spsi) * thrust_acc + d[3];
+  dx[kY] = s[kYDot];
+  dx[kYDot] = c_.a10 * s[kYDot] + (cphi * sth * spsi - sphi * cpsi) * thrust_acc + d[4];
+  dx[kZ] = s[kZDot];
+  dx[kZDot] = c_.a11 * s[kZDot] + cphi * cth * thrust_acc - params_.g + d[5];
+}
 
 }  // namespace quadsim
