@@ -346,13 +346,13 @@ struct ResultsFile::Impl {
   int compression = 0;  // deflate level of numeric datasets, 0 = none
   FileHandle file;
   bool committed = false;
-  // Datasets appended to, kept open from their first append until commit: a run appends
-  // to each of its datasets once per chunk, and opening and closing one cost more than
-  // writing a chunk of rows (docs/performance.md §5).
+  // Datasets appended to, kept open from their creation (or first append) until commit:
+  // a run appends to each of its datasets once per chunk, and opening one by its path
+  // costs more than writing a chunk of rows (docs/performance.md §8).
   std::unordered_map<std::string, DatasetHandle> appending;
 
   ~Impl() {
-    appending.clear();  // first: HDF5 keeps a file open while any of its objects is
+    appending.clear();  // first: HDF5 keeps a file open while any of its objects is open
     file.reset();  // after a failed write its close fails too; the id is not touched again
     if (!committed && !temporary_path.empty()) {
       std::error_code ignored;
