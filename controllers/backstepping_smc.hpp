@@ -150,12 +150,11 @@ class BacksteppingSmc {
   std::array<SuperTwistingGains, kChannelCount> st_gains_{};
 };
 
-
 // ---- the right-hand side's part, defined here ---------------------------------------
 // The members every closed-loop evaluation calls are defined in this header, so that
 // the closed loop (engine/closed_loop.cpp) compiles the controller, the actuator and the
-// plant into its right-hand side as one function: the intermediate structs then stay in
-// registers instead of being stored by one function and loaded by the next
+// plant into its right-hand side as one function: the intermediate structs can then stay
+// in registers instead of being stored by one function and loaded by the next
 // (docs/performance.md §9).
 
 inline double BacksteppingSmc::friction_term(double v) const {

@@ -77,7 +77,6 @@ class Quadrotor {
   Friction friction_;
 };
 
-
 // Defined here, as the right-hand side's part (docs/performance.md §9).
 inline Inputs RotorAllocation::inputs_from_squared_speeds(const std::array<double, 4>& s) const {
   Inputs u{};
