@@ -44,7 +44,9 @@ def compare_each(args):
     print(f"{'benchmark':<{width}}  {'old':>12}  {'new':>12}  {'new/old':>8}  {'pairs':>8}   "
           f"(medians of {args.rounds} alternating pairs per benchmark; pairs: median of the per-pair ratios)")
     for n in names:
-        exact = "^" + re.escape(n) + "$"
+        # Google Benchmark's regex rejects some of Python's escapes ("\-"): escape only
+        # the metacharacters.
+        exact = "^" + re.sub(r"([.^$|?*+()\[\]{}\\])", r"\\\1", n) + "$"
         old, new, ratios = [], [], []
         unit = ""
         for r in range(args.rounds):

@@ -14,6 +14,24 @@
 
 namespace quadsim {
 
+// The configuration a right-hand side evaluates (docs/performance.md §10): the
+// parameters' reaching law, friction form and actuator as read at run time ...
+struct RuntimeChoice : RuntimeModelChoice {
+  static ReachingLaw reaching_law(ReachingLaw configured) { return configured; }
+  // Whether the controller's inputs carry the measured rotor residual (dc_motor).
+  static bool measured_residual(const std::optional<double>& residual) { return residual.has_value(); }
+};
+// ... or fixed at compile time: the closed loop evaluates its right-hand side through
+// the instance of its configuration, in which the choices fold away. The configured
+// values are ignored; the closed loop picks the instance that matches them.
+template <ReachingLaw L, ActuatorKind A, Friction F>
+struct FixedChoice {
+  static constexpr ReachingLaw reaching_law(ReachingLaw) { return L; }
+  static constexpr Friction friction(Friction) { return F; }
+  static constexpr ActuatorKind actuator(ActuatorKind) { return A; }
+  static constexpr bool measured_residual(const std::optional<double>&) { return A == ActuatorKind::kDcMotor; }
+};
+
 // States of the second-order command filter (docs/model.md §4.1).
 struct CommandFilterState {
   double phi_f = 0.0, phi_f_dot = 0.0, theta_f = 0.0, theta_f_dot = 0.0;
@@ -119,8 +137,12 @@ class BacksteppingSmc {
   void compute(const ControllerInputs& in, ControllerOutputs& out) const;
   // compute() in two parts: what does not depend on the switch values, then the command
   // for given switch values sw (the overrides of `in` are not used). The signals S_j, q_j
-  // and q_dot_j are prep's.
+  // and q_dot_j are prep's. K: the configuration choice (RuntimeChoice: the configured
+  // one; a FixedChoice must match it, and its measured residual be given exactly for
+  // dc_motor).
+  template <class K = RuntimeChoice>
   void prepare(const ControllerInputs& in, ControllerPreparation& prep) const;
+  template <class K = RuntimeChoice>
   void finish(const ControllerInputs& in, const ControllerPreparation& prep, const std::array<double, kChannelCount>& sw,
               ControlCommand& out) const;
 
@@ -140,6 +162,7 @@ class BacksteppingSmc {
 
  private:
   ChannelSignals channel_signals(int channel, double p, double v, const AxisReference& ref) const;
+  template <class K = RuntimeChoice>
   double friction_term(double v) const;
 
   SmcParams params_;
@@ -157,9 +180,10 @@ class BacksteppingSmc {
 // in registers instead of being stored by one function and loaded by the next
 // (docs/performance.md §9).
 
+template <class K>
 inline double BacksteppingSmc::friction_term(double v) const {
   // The controller cancels the friction model the plant uses (docs/model.md §3.3).
-  return quadsim::friction_term(friction_, v);
+  return quadsim::friction_term(K::friction(friction_), v);
 }
 
 inline double BacksteppingSmc::switching_function(double S) const {
@@ -214,6 +238,7 @@ inline ChannelSignals BacksteppingSmc::channel_signals(int j, double p, double v
   return s;
 }
 
+template <class K>
 inline void BacksteppingSmc::prepare(const ControllerInputs& in, ControllerPreparation& prep) const {
   using namespace plant_index;
   const PlantState& x = *in.plant;
@@ -236,9 +261,15 @@ inline void BacksteppingSmc::prepare(const ControllerInputs& in, ControllerPrepa
   }
   // The reaching law (docs/model.md §4.3), chosen once per call rather than per channel.
   prep.q_dot.fill(0.0);
-  switch (params_.reaching_law) {
+  switch (K::reaching_law(params_.reaching_law)) {
     case ReachingLaw::kNominal:
       prep.q.fill(params_.q0);
+      break;
+    case ReachingLaw::kAdaptive:  // reaching_gain()'s arithmetic
+      for (int j = 0; j < kChannelCount; ++j) prep.q[j] = params_.kbar[j] * std::abs(prep.channel[j].S);
+      break;
+    case ReachingLaw::kAdaptiveOffset:
+      for (int j = 0; j < kChannelCount; ++j) prep.q[j] = params_.q0 + params_.kbar[j] * std::abs(prep.channel[j].S);
       break;
     case ReachingLaw::kAdaptiveIntegral:
       for (int j = 0; j < kChannelCount; ++j) {
@@ -252,8 +283,6 @@ inline void BacksteppingSmc::prepare(const ControllerInputs& in, ControllerPrepa
         prep.base[j] += in.v_state[j];  // the integral term of docs/model.md §4.6
       }
       break;
-    default:
-      for (int j = 0; j < kChannelCount; ++j) prep.q[j] = reaching_gain(j, prep.channel[j].S, in.q_state[j]);
   }
   // Event mode replaces sw(S) (in.switch_override): the switching function is not needed.
   if (in.switch_override == nullptr) {
@@ -272,13 +301,14 @@ inline void BacksteppingSmc::prepare(const ControllerInputs& in, ControllerPrepa
   prep.cc = std::max(cos_phi_cos_theta, params_.cos_tilt_floor);
 }
 
+template <class K>
 inline void BacksteppingSmc::finish(const ControllerInputs& in, const ControllerPreparation& prep,
                              const std::array<double, kChannelCount>& sw, ControlCommand& out) const {
   using namespace plant_index;
   const PlantState& x = *in.plant;
   const double m = vehicle_.m, g = vehicle_.g;
   // super_twisting: v_j_dot = -k2_j sw_j, with the switch values in effect.
-  if (params_.reaching_law == ReachingLaw::kSuperTwisting)
+  if (K::reaching_law(params_.reaching_law) == ReachingLaw::kSuperTwisting)
     for (int j = 0; j < kChannelCount; ++j) out.v_dot[j] = -st_gains_[j].k2 * sw[j];
   else
     out.v_dot.fill(0.0);
@@ -304,15 +334,16 @@ inline void BacksteppingSmc::finish(const ControllerInputs& in, const Controller
 
   // Yaw -> U4 (needs no rotor residual).
   const double p = x[kPhiDot], q = x[kThetaDot], r = x[kPsiDot];
-  const double u4 = (w(channel::kPsi) - c_.a7 * p * q - c_.a8 * friction_term(r)) / c_.b3;
+  const double u4 = (w(channel::kPsi) - c_.a7 * p * q - c_.a8 * friction_term<K>(r)) / c_.b3;
 
-  out.omega_hat = in.measured_residual ? *in.measured_residual : residual_from_thrust_and_yaw(u1, u4);
+  out.omega_hat = K::measured_residual(in.measured_residual) ? *in.measured_residual
+                                                              : residual_from_thrust_and_yaw(u1, u4);
 
   // Roll, pitch -> U2, U3; their references' acceleration is the filter's.
   const double wphi = w(channel::kPhi) + out.phi_f_ddot;
   const double wtheta = w(channel::kTheta) + out.theta_f_ddot;
-  const double u2 = (wphi - c_.a1 * q * r - c_.a2 * friction_term(p) - c_.a3 * out.omega_hat * q) / c_.b1;
-  const double u3 = (wtheta - c_.a4 * p * r - c_.a5 * friction_term(q) - c_.a6 * out.omega_hat * p) / c_.b2;
+  const double u2 = (wphi - c_.a1 * q * r - c_.a2 * friction_term<K>(p) - c_.a3 * out.omega_hat * q) / c_.b1;
+  const double u3 = (wtheta - c_.a4 * p * r - c_.a5 * friction_term<K>(q) - c_.a6 * out.omega_hat * p) / c_.b2;
 
   out.u = {u1, u2, u3, u4};
 }

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <utility>
 
 namespace quadsim {
 
@@ -57,7 +59,8 @@ ClosedLoop::ClosedLoop(const Scenario& scenario)
       controller_(scenario.controller, scenario.vehicle, scenario.friction),
       sin_yaw_(std::sin(scenario.reference.yaw)),
       cos_yaw_(std::cos(scenario.reference.yaw)),
-      analytic_jacobian_(scenario.jacobian == JacobianSource::kAnalytic && analytic_jacobian_covers(scenario)) {}
+      analytic_jacobian_(scenario.jacobian == JacobianSource::kAnalytic && analytic_jacobian_covers(scenario)),
+      kernels_(&kernels_for(scenario)) {}
 
 std::vector<double> ClosedLoop::initial_state() const {
   std::vector<double> x0(dimension(), 0.0);
@@ -84,8 +87,12 @@ ReferenceSample ClosedLoop::reference_and_disturbance(double t, DisturbanceSampl
   return ref.sample(t, s, c, sin_yaw_, cos_yaw_);
 }
 
-void ClosedLoop::prepare(double t, std::span<const double> x, Prepared& p) const {
+template <class K>
+void ClosedLoop::prepare_as(double t, std::span<const double> x, Prepared& p) const {
   using namespace plant_index;
+  // The states the layout adds (make_state_layout): q_j for adaptive_integral, v_j for
+  // super_twisting, the rotor speeds for dc_motor.
+  const ReachingLaw law = K::reaching_law(scenario_.controller.reaching_law);
   std::copy_n(x.begin(), 12, p.plant.begin());
   p.trig = attitude_trig(x[kPhi], x[kTheta], x[kPsi]);
   ControllerInputs& in = p.inputs;
@@ -93,28 +100,31 @@ void ClosedLoop::prepare(double t, std::span<const double> x, Prepared& p) const
   in.trig = &p.trig;
   in.filter = {x[12], x[13], x[14], x[15]};
   in.reference = reference_and_disturbance(t, &p.disturbance);
-  if (layout_.q_offset >= 0)
+  if (law == ReachingLaw::kAdaptiveIntegral)
     for (int j = 0; j < kChannelCount; ++j) in.q_state[j] = x[layout_.q_offset + j];
-  if (layout_.v_offset >= 0)
+  if (law == ReachingLaw::kSuperTwisting)
     for (int j = 0; j < kChannelCount; ++j) in.v_state[j] = x[layout_.v_offset + j];
   p.rotors = {};
-  if (layout_.rotor_offset >= 0) {
+  if (K::actuator(scenario_.actuator.kind) == ActuatorKind::kDcMotor) {
     p.rotors = x.subspan(layout_.rotor_offset, 4);
     in.measured_residual = rotor_speed_residual({p.rotors[0], p.rotors[1], p.rotors[2], p.rotors[3]});
   }
-  controller_.prepare(in, p.control);
+  controller_.prepare<K>(in, p.control);
 }
 
+template <class K>
 void ClosedLoop::finish(const Prepared& p, const SwitchValues* sw, Evaluation& e) const {
-  controller_.finish(p.inputs, p.control, sw != nullptr ? *sw : p.control.smooth_sw, e.control);
-  e.actuator = actuator_.apply(e.control.u, p.rotors);
+  controller_.finish<K>(p.inputs, p.control, sw != nullptr ? *sw : p.control.smooth_sw, e.control);
+  e.actuator = actuator_.apply<K>(e.control.u, p.rotors);
 }
 
+template <class K>
 void ClosedLoop::derivatives(const Prepared& p, const Evaluation& e, std::span<const double> x,
                              std::span<double> dxdt) const {
   const ControlCommand& ctl = e.control;
+  const ReachingLaw law = K::reaching_law(scenario_.controller.reaching_law);
   PlantState d_plant;
-  plant_.derivatives(p.plant, p.trig, e.actuator.applied, e.actuator.residual, p.disturbance, d_plant);
+  plant_.derivatives<K>(p.plant, p.trig, e.actuator.applied, e.actuator.residual, p.disturbance, d_plant);
   std::copy(d_plant.begin(), d_plant.end(), dxdt.begin());
 
   // Command filter (docs/model.md §4.1).
@@ -123,11 +133,11 @@ void ClosedLoop::derivatives(const Prepared& p, const Evaluation& e, std::span<c
   dxdt[14] = x[15];
   dxdt[15] = ctl.theta_f_ddot;
 
-  if (layout_.q_offset >= 0)
+  if (law == ReachingLaw::kAdaptiveIntegral)
     for (int j = 0; j < kChannelCount; ++j) dxdt[layout_.q_offset + j] = p.control.q_dot[j];
-  if (layout_.v_offset >= 0)
+  if (law == ReachingLaw::kSuperTwisting)
     for (int j = 0; j < kChannelCount; ++j) dxdt[layout_.v_offset + j] = ctl.v_dot[j];
-  if (layout_.rotor_offset >= 0)
+  if (K::actuator(scenario_.actuator.kind) == ActuatorKind::kDcMotor)
     actuator_.rotor_derivatives(ctl.u, p.rotors, dxdt.subspan(layout_.rotor_offset, 4));
 }
 
@@ -137,21 +147,60 @@ void ClosedLoop::rhs(double t, std::span<const double> x, std::span<double> dxdt
 
 // One function: every call below is inlined, down to the controller's, the actuator's
 // and the plant's parts (their headers define them), so that Prepared and Evaluation live
-// in registers rather than in memory between the parts (docs/performance.md §9).
-[[gnu::flatten]] void ClosedLoop::rhs_with_switch(double t, std::span<const double> x, std::span<double> dxdt,
-                                                  const SwitchValues* sw) const {
+// in registers rather than in memory between the parts (docs/performance.md §9); and
+// one per configuration, in which the choices of reaching law, actuator and friction
+// form are constants (§10).
+template <class K>
+[[gnu::flatten]] void ClosedLoop::rhs_as(double t, std::span<const double> x, std::span<double> dxdt,
+                                         const SwitchValues* sw) const {
   Prepared p;
-  prepare(t, x, p);
+  prepare_as<K>(t, x, p);
   Evaluation e;
-  finish(p, sw, e);
-  derivatives(p, e, x, dxdt);
+  finish<K>(p, sw, e);
+  derivatives<K>(p, e, x, dxdt);
 }
 
-[[gnu::flatten]] void ClosedLoop::rhs_prepared(const Prepared& p, std::span<const double> x, const SwitchValues& sw,
-                                               std::span<double> dxdt) const {
+template <class K>
+[[gnu::flatten]] void ClosedLoop::rhs_prepared_as(const Prepared& p, std::span<const double> x,
+                                                  const SwitchValues& sw, std::span<double> dxdt) const {
   Evaluation e;
-  finish(p, &sw, e);
-  derivatives(p, e, x, dxdt);
+  finish<K>(p, &sw, e);
+  derivatives<K>(p, e, x, dxdt);
+}
+
+void ClosedLoop::rhs_reading_configuration(double t, std::span<const double> x, std::span<double> dxdt,
+                                           const SwitchValues* sw) const {
+  rhs_as<RuntimeChoice>(t, x, dxdt, sw);
+}
+
+namespace {
+
+constexpr std::size_t kActuatorCount = kActuatorNames.size(), kFrictionCount = kFrictionNames.size();
+constexpr std::size_t kConfigurationCount = kReachingLawNames.size() * kActuatorCount * kFrictionCount;
+
+// Configuration i: reaching law i / 6, actuator (i / 2) % 3, friction i % 2.
+template <std::size_t I>
+using ChoiceAt = FixedChoice<static_cast<ReachingLaw>(I / (kActuatorCount * kFrictionCount)),
+                             static_cast<ActuatorKind>(I / kFrictionCount % kActuatorCount),
+                             static_cast<Friction>(I % kFrictionCount)>;
+
+}  // namespace
+
+template <std::size_t... I>
+constexpr std::array<ClosedLoop::Kernels, sizeof...(I)> ClosedLoop::kernel_table(std::index_sequence<I...>) {
+  return {{Kernels{&ClosedLoop::prepare_as<ChoiceAt<I>>, &ClosedLoop::rhs_as<ChoiceAt<I>>,
+                   &ClosedLoop::rhs_prepared_as<ChoiceAt<I>>}...}};
+}
+
+const ClosedLoop::Kernels& ClosedLoop::kernels_for(const Scenario& scenario) {
+  static constexpr std::array<Kernels, kConfigurationCount> table =
+      kernel_table(std::make_index_sequence<kConfigurationCount>{});
+  const auto law = static_cast<std::size_t>(scenario.controller.reaching_law);
+  const auto actuator = static_cast<std::size_t>(scenario.actuator.kind);
+  const auto friction = static_cast<std::size_t>(scenario.friction);
+  if (law >= kReachingLawNames.size() || actuator >= kActuatorCount || friction >= kFrictionCount)
+    throw std::invalid_argument("ClosedLoop: reaching law, actuator or friction form out of range");
+  return table[(law * kActuatorCount + actuator) * kFrictionCount + friction];
 }
 
 namespace {

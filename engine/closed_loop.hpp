@@ -7,6 +7,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "controllers/backstepping_smc.hpp"
@@ -80,8 +81,14 @@ class ClosedLoop final : public OdeSystem {
   void jacobian(double t, std::span<const double> x, std::span<double> jac) const override;
 
   // The RHS with sw(S_j) replaced by the given values (event mode, docs/event_mode.md).
-  void rhs_with_switch(double t, std::span<const double> x, std::span<double> dxdt,
-                       const SwitchValues* sw) const;
+  void rhs_with_switch(double t, std::span<const double> x, std::span<double> dxdt, const SwitchValues* sw) const {
+    (this->*kernels_->rhs)(t, x, dxdt, sw);
+  }
+  // rhs_with_switch with the reaching law, actuator and friction form read from the
+  // scenario at every call: the general code each configuration's right-hand side is
+  // compiled from (docs/performance.md §10), which gives the same doubles (tested).
+  void rhs_reading_configuration(double t, std::span<const double> x, std::span<double> dxdt,
+                                 const SwitchValues* sw) const;
   Diagnostics diagnostics(double t, std::span<const double> x, const SwitchValues* sw = nullptr) const;
 
   // S_j (order phi, theta, psi, x, y, z), and their time derivatives along dxdt.
@@ -116,9 +123,12 @@ class ClosedLoop final : public OdeSystem {
     ControllerPreparation control;
     std::span<const double> rotors;  // dc_motor rotor states, else empty
   };
-  void prepare(double t, std::span<const double> x, Prepared& p) const;
+  void prepare(double t, std::span<const double> x, Prepared& p) const { (this->*kernels_->prepare)(t, x, p); }
   // rhs_with_switch(t, x, dxdt, &sw) bit for bit, for the (t, x) p was prepared at.
-  void rhs_prepared(const Prepared& p, std::span<const double> x, const SwitchValues& sw, std::span<double> dxdt) const;
+  void rhs_prepared(const Prepared& p, std::span<const double> x, const SwitchValues& sw,
+                    std::span<double> dxdt) const {
+    (this->*kernels_->rhs_prepared)(p, x, sw, dxdt);
+  }
 
   // Sampled-data control (docs/model.md §15). What the controller holds between samples:
   // the commanded U1..U4, then the gains q_j and switch values sw_j it used.
@@ -144,8 +154,30 @@ class ClosedLoop final : public OdeSystem {
     ControlCommand control;
     ActuatorOutput actuator;
   };
+  // K: the configuration choice (controllers/backstepping_smc.hpp); RuntimeChoice reads
+  // the scenario's, a FixedChoice is the scenario's fixed at compile time.
+  template <class K = RuntimeChoice>
+  void prepare_as(double t, std::span<const double> x, Prepared& p) const;
+  template <class K = RuntimeChoice>
   void finish(const Prepared& p, const SwitchValues* sw, Evaluation& e) const;
+  template <class K = RuntimeChoice>
   void derivatives(const Prepared& p, const Evaluation& e, std::span<const double> x, std::span<double> dxdt) const;
+  template <class K>
+  void rhs_as(double t, std::span<const double> x, std::span<double> dxdt, const SwitchValues* sw) const;
+  template <class K>
+  void rhs_prepared_as(const Prepared& p, std::span<const double> x, const SwitchValues& sw,
+                       std::span<double> dxdt) const;
+  // The right-hand side's entry points compiled for one configuration (reaching law,
+  // actuator, friction form), chosen at construction (docs/performance.md §10).
+  struct Kernels {
+    void (ClosedLoop::*prepare)(double, std::span<const double>, Prepared&) const;
+    void (ClosedLoop::*rhs)(double, std::span<const double>, std::span<double>, const SwitchValues*) const;
+    void (ClosedLoop::*rhs_prepared)(const Prepared&, std::span<const double>, const SwitchValues&,
+                                     std::span<double>) const;
+  };
+  template <std::size_t... I>
+  static constexpr std::array<Kernels, sizeof...(I)> kernel_table(std::index_sequence<I...>);
+  static const Kernels& kernels_for(const Scenario& scenario);
   // The reference at t, and the disturbance into *d unless d is null.
   ReferenceSample reference_and_disturbance(double t, DisturbanceSample* d) const;
 
@@ -156,6 +188,7 @@ class ClosedLoop final : public OdeSystem {
   BacksteppingSmc controller_;
   double sin_yaw_, cos_yaw_;  // of the constant reference yaw psi_d
   bool analytic_jacobian_;    // has_jacobian()
+  const Kernels* kernels_;    // of this scenario's configuration
 };
 
 // The closed loop with sw(S_j) given from outside: the event-mode view (docs/event_mode.md).

@@ -28,6 +28,8 @@ class Actuator {
 
   // Applied inputs for commanded u. `rotor_state` holds the rotor speeds for
   // dc_motor (ignored otherwise).
+  // K: the configuration choice (RuntimeModelChoice: the kind configured).
+  template <class K = RuntimeModelChoice>
   ActuatorOutput apply(const Inputs& commanded, std::span<const double> rotor_state) const;
 
   // dc_motor only: rotor speed derivatives (eq. 15 per rotor with the speed loop of docs/model.md §3.4).
@@ -50,9 +52,10 @@ class Actuator {
 };
 
 // Defined here, as the right-hand side's part (docs/performance.md §9).
+template <class K>
 inline ActuatorOutput Actuator::apply(const Inputs& commanded, std::span<const double> rotor_state) const {
   ActuatorOutput out;
-  switch (params_.kind) {
+  switch (K::actuator(params_.kind)) {
     case ActuatorKind::kIdeal:
       out.applied = commanded;
       out.rotor_speeds = allocation_.rotor_speeds(commanded);

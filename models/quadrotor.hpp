@@ -67,7 +67,9 @@ class Quadrotor {
   // disturbance accelerations d (order phi, theta, psi, x, y, z).
   void derivatives(const PlantState& x, const Inputs& u, double omega_residual,
                    const std::array<double, 6>& d, PlantState& dxdt) const;
-  // The same with the angles' sines and cosines given (trig of x's phi, theta, psi).
+  // The same with the angles' sines and cosines given (trig of x's phi, theta, psi), for
+  // the configuration choice K (RuntimeModelChoice: the friction form configured).
+  template <class K = RuntimeModelChoice>
   void derivatives(const PlantState& x, const AttitudeTrig& trig, const Inputs& u, double omega_residual,
                    const std::array<double, 6>& d, PlantState& dxdt) const;
 
@@ -98,9 +100,12 @@ inline RotorSpeeds RotorAllocation::rotor_speeds(const Inputs& u) const {
           std::sqrt(std::max(s[3], 0.0))};
 }
 
+template <class K>
 inline void Quadrotor::derivatives(const PlantState& s, const AttitudeTrig& trig, const Inputs& u, double om,
-                            const std::array<double, 6>& d, PlantState& dx) const {
+                                   const std::array<double, 6>& d, PlantState& dx) const {
   using namespace plant_index;
+  const Friction friction = K::friction(friction_);
+  const auto friction_term = [friction](double v) { return quadsim::friction_term(friction, v); };
   const double p = s[kPhiDot], q = s[kThetaDot], r = s[kPsiDot];
   const double cphi = trig.cphi, sphi = trig.sphi, cth = trig.cth, sth = trig.sth, cpsi = trig.cpsi, spsi = trig.spsi;
   const double thrust_acc = u[0] / params_.m;  // U1/m (m/s^2)

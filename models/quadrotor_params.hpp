@@ -41,6 +41,16 @@ inline constexpr std::array<std::string_view, 2> kFrictionNames = {"squared", "o
 enum class ActuatorKind { kIdeal, kSaturated, kDcMotor };
 inline constexpr std::array<std::string_view, 3> kActuatorNames = {"ideal", "saturated", "dc_motor"};
 
+// The configuration a right-hand side evaluates (docs/performance.md §10). The members
+// the right-hand side calls take it as a template parameter K and ask K for the friction
+// form and the actuator: this one passes the parameters' values through, as read at run
+// time; the closed loop also compiles its right-hand side with these fixed at compile
+// time (controllers/smc_params.hpp, FixedChoice), so that they fold away.
+struct RuntimeModelChoice {
+  static Friction friction(Friction configured) { return configured; }
+  static ActuatorKind actuator(ActuatorKind configured) { return configured; }
+};
+
 // DC motor of the paper's eq. (15), per rotor, with Bouadi's constants, and its
 // speed loop (docs/model.md §3.4).
 struct DcMotorParams {

@@ -2,9 +2,13 @@
 // integrator with a tight cvode_bdf reference.
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <map>
+#include <memory>
+#include <random>
 
 #include "engine/closed_loop.hpp"
 #include "engine/simulation.hpp"
@@ -48,6 +52,57 @@ TEST(ClosedLoop, HelixReferenceDerivativesAreConsistent) {
   EXPECT_NEAR(r1.z.p, 0.13, 1e-15);
   EXPECT_DOUBLE_EQ(r1.x.p, std::sin(t));
   EXPECT_DOUBLE_EQ(r1.y.p, std::cos(t));
+}
+
+// The right-hand side of each configuration is compiled with its reaching law, actuator
+// and friction form fixed (docs/performance.md §10). For all 30 configurations, at random
+// states (rates of both signs, rotor commands beyond the saturated actuator's limits,
+// rotor states off their set points) and with smooth and given switch values, it gives
+// the doubles of the general code that reads the configuration at every call; and the
+// configurations differ from each other there, so a wrong choice would show.
+TEST(ClosedLoop, EachConfigurationsRightHandSideIsTheGeneralCodeBitForBit) {
+  std::mt19937_64 rng(20261220);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  std::map<std::vector<double>, int> distinct;  // f at the first state -> configuration
+  int configurations = 0;
+  for (std::size_t law = 0; law < kReachingLawNames.size(); ++law)
+    for (std::size_t actuator = 0; actuator < kActuatorNames.size(); ++actuator)
+      for (std::size_t friction = 0; friction < kFrictionNames.size(); ++friction) {
+        Scenario sc = paper_scenario(static_cast<ReachingLaw>(law));
+        sc.actuator.kind = static_cast<ActuatorKind>(actuator);
+        sc.friction = static_cast<Friction>(friction);
+        const ClosedLoop loop(sc);
+        const SwitchedClosedLoop switched(loop);
+        const std::size_t n = loop.dimension();
+        std::vector<double> first_f;
+        for (int k = 0; k < 200; ++k) {
+          std::vector<double> x = loop.initial_state();
+          for (int i = 0; i < 12; ++i) x[i] = (i % 2 == 0 ? 0.3 : 2.0) * unit(rng);
+          for (std::size_t i = 12; i < n; ++i) x[i] += 0.2 * unit(rng) * (x[i] == 0.0 ? 1.0 : x[i]);
+          const double t = 10.0 * (unit(rng) + 1.0);
+          SwitchValues sw;
+          for (double& v : sw) v = unit(rng);
+          std::vector<double> fast(n), general(n), prepared(n);
+          loop.rhs(t, x, fast);
+          loop.rhs_reading_configuration(t, x, general, nullptr);
+          for (std::size_t i = 0; i < n; ++i)
+            ASSERT_EQ(std::bit_cast<std::uint64_t>(fast[i]), std::bit_cast<std::uint64_t>(general[i]))
+                << "law " << law << " actuator " << actuator << " friction " << friction << " row " << i;
+          loop.rhs_with_switch(t, x, fast, &sw);
+          loop.rhs_reading_configuration(t, x, general, &sw);
+          const std::unique_ptr<SwitchedSystem::Point> point = switched.point(t, x);
+          point->rhs(sw, prepared);
+          for (std::size_t i = 0; i < n; ++i) {
+            ASSERT_EQ(std::bit_cast<std::uint64_t>(fast[i]), std::bit_cast<std::uint64_t>(general[i])) << i;
+            ASSERT_EQ(std::bit_cast<std::uint64_t>(prepared[i]), std::bit_cast<std::uint64_t>(general[i])) << i;
+          }
+          if (k == 0) first_f = general;
+        }
+        ++configurations;
+        distinct.emplace(first_f, configurations);
+      }
+  EXPECT_EQ(configurations, 30);
+  EXPECT_EQ(distinct.size(), 30u);  // every configuration's f differs from every other's
 }
 
 TEST(ClosedLoop, DisturbanceEntersEveryAccelerationChannel) {
