@@ -123,9 +123,7 @@ void ClosedLoop::derivatives(const Prepared& p, const Evaluation& e, std::span<c
                              std::span<double> dxdt) const {
   const ControlCommand& ctl = e.control;
   const ReachingLaw law = K::reaching_law(scenario_.controller.reaching_law);
-  PlantState d_plant;
-  plant_.derivatives<K>(p.plant, p.trig, e.actuator.applied, e.actuator.residual, p.disturbance, d_plant);
-  std::copy(d_plant.begin(), d_plant.end(), dxdt.begin());
+  plant_.derivatives<K>(p.plant, p.trig, e.actuator.applied, e.actuator.residual, p.disturbance, dxdt);
 
   // Command filter (docs/model.md §4.1).
   dxdt[12] = x[13];

@@ -68,10 +68,11 @@ class Quadrotor {
   void derivatives(const PlantState& x, const Inputs& u, double omega_residual,
                    const std::array<double, 6>& d, PlantState& dxdt) const;
   // The same with the angles' sines and cosines given (trig of x's phi, theta, psi), for
-  // the configuration choice K (RuntimeModelChoice: the friction form configured).
-  template <class K = RuntimeModelChoice>
+  // the configuration choice K (RuntimeModelChoice: the friction form configured), into
+  // the first 12 entries of dxdt (a PlantState, or the closed loop's span).
+  template <class K = RuntimeModelChoice, class Out = PlantState>
   void derivatives(const PlantState& x, const AttitudeTrig& trig, const Inputs& u, double omega_residual,
-                   const std::array<double, 6>& d, PlantState& dxdt) const;
+                   const std::array<double, 6>& d, Out& dxdt) const;
 
  private:
   QuadrotorParams params_;
@@ -100,9 +101,9 @@ inline RotorSpeeds RotorAllocation::rotor_speeds(const Inputs& u) const {
           std::sqrt(std::max(s[3], 0.0))};
 }
 
-template <class K>
+template <class K, class Out>
 inline void Quadrotor::derivatives(const PlantState& s, const AttitudeTrig& trig, const Inputs& u, double om,
-                                   const std::array<double, 6>& d, PlantState& dx) const {
+                                   const std::array<double, 6>& d, Out& dx) const {
   using namespace plant_index;
   const Friction friction = K::friction(friction_);
   const auto friction_term = [friction](double v) { return quadsim::friction_term(friction, v); };
