@@ -150,6 +150,7 @@ class BacksteppingSmc {
   double switching_function(double S) const;
   // docs/model.md §4.3 for a non-state law; for adaptive_integral returns q_state;
   // for super_twisting k1_j |S|^(1/2).
+  template <class K = RuntimeChoice>
   double reaching_gain(int channel, double S, double q_state) const;
   // The gains in use on channel j (st_k1 / st_k2, or Levant's rule where those are 0).
   SuperTwistingGains super_twisting_gains(int channel) const { return st_gains_[channel]; }
@@ -198,8 +199,9 @@ inline double BacksteppingSmc::switching_function(double S) const {
   return 0.0;
 }
 
+template <class K>
 inline double BacksteppingSmc::reaching_gain(int j, double S, double q_state) const {
-  switch (params_.reaching_law) {
+  switch (K::reaching_law(params_.reaching_law)) {
     case ReachingLaw::kNominal:
       return params_.q0;
     case ReachingLaw::kAdaptive:
@@ -265,12 +267,6 @@ inline void BacksteppingSmc::prepare(const ControllerInputs& in, ControllerPrepa
     case ReachingLaw::kNominal:
       prep.q.fill(params_.q0);
       break;
-    case ReachingLaw::kAdaptive:  // reaching_gain()'s arithmetic
-      for (int j = 0; j < kChannelCount; ++j) prep.q[j] = params_.kbar[j] * std::abs(prep.channel[j].S);
-      break;
-    case ReachingLaw::kAdaptiveOffset:
-      for (int j = 0; j < kChannelCount; ++j) prep.q[j] = params_.q0 + params_.kbar[j] * std::abs(prep.channel[j].S);
-      break;
     case ReachingLaw::kAdaptiveIntegral:
       for (int j = 0; j < kChannelCount; ++j) {
         prep.q[j] = in.q_state[j];
@@ -283,6 +279,8 @@ inline void BacksteppingSmc::prepare(const ControllerInputs& in, ControllerPrepa
         prep.base[j] += in.v_state[j];  // the integral term of docs/model.md §4.6
       }
       break;
+    default:
+      for (int j = 0; j < kChannelCount; ++j) prep.q[j] = reaching_gain<K>(j, prep.channel[j].S, in.q_state[j]);
   }
   // Event mode replaces sw(S) (in.switch_override): the switching function is not needed.
   if (in.switch_override == nullptr) {

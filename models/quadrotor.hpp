@@ -61,7 +61,10 @@ class Quadrotor {
   const ModelCoefficients& coefficients() const { return c_; }
   Friction friction() const { return friction_; }
 
-  double friction_term(double v) const { return quadsim::friction_term(friction_, v); }
+  template <class K = RuntimeModelChoice>
+  double friction_term(double v) const {
+    return quadsim::friction_term(K::friction(friction_), v);
+  }
 
   // dx/dt of docs/model.md §3.1 for applied inputs u, rotor residual omega_residual (rad/s) and
   // disturbance accelerations d (order phi, theta, psi, x, y, z).
@@ -105,18 +108,16 @@ template <class K, class Out>
 inline void Quadrotor::derivatives(const PlantState& s, const AttitudeTrig& trig, const Inputs& u, double om,
                                    const std::array<double, 6>& d, Out& dx) const {
   using namespace plant_index;
-  const Friction friction = K::friction(friction_);
-  const auto friction_term = [friction](double v) { return quadsim::friction_term(friction, v); };
   const double p = s[kPhiDot], q = s[kThetaDot], r = s[kPsiDot];
   const double cphi = trig.cphi, sphi = trig.sphi, cth = trig.cth, sth = trig.sth, cpsi = trig.cpsi, spsi = trig.spsi;
   const double thrust_acc = u[0] / params_.m;  // U1/m (m/s^2)
 
   dx[kPhi] = p;
-  dx[kPhiDot] = c_.a1 * q * r + c_.a2 * friction_term(p) + c_.a3 * om * q + c_.b1 * u[1] + d[0];
+  dx[kPhiDot] = c_.a1 * q * r + c_.a2 * friction_term<K>(p) + c_.a3 * om * q + c_.b1 * u[1] + d[0];
   dx[kTheta] = q;
-  dx[kThetaDot] = c_.a4 * p * r + c_.a5 * friction_term(q) + c_.a6 * om * p + c_.b2 * u[2] + d[1];
+  dx[kThetaDot] = c_.a4 * p * r + c_.a5 * friction_term<K>(q) + c_.a6 * om * p + c_.b2 * u[2] + d[1];
   dx[kPsi] = r;
-  dx[kPsiDot] = c_.a7 * p * q + c_.a8 * friction_term(r) + c_.b3 * u[3] + d[2];
+  dx[kPsiDot] = c_.a7 * p * q + c_.a8 * friction_term<K>(r) + c_.b3 * u[3] + d[2];
   dx[kX] = s[kXDot];
   dx[kXDot] = c_.a9 * s[kXDot] + (cphi * sth * cpsi + sphi * spsi) * thrust_acc + d[3];
   dx[kY] = s[kYDot];
