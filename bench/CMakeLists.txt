@@ -1,5 +1,13 @@
+# The floor of writing a results file (bench/bare_hdf5/): the layout written with bare
+# HDF5 calls, the reference BM_PaperScenarioOutput/hdf5 is measured against.
+add_library(quadsim_bare_hdf5 STATIC bare_hdf5/bare_hdf5_writer.cpp)
+target_include_directories(quadsim_bare_hdf5 PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(quadsim_bare_hdf5 SYSTEM PUBLIC $<TARGET_PROPERTY:HDF5::HDF5,INTERFACE_INCLUDE_DIRECTORIES>)
+target_compile_definitions(quadsim_bare_hdf5 PUBLIC $<TARGET_PROPERTY:HDF5::HDF5,INTERFACE_COMPILE_DEFINITIONS>)
+target_link_libraries(quadsim_bare_hdf5 PUBLIC quadsim::io)
+
 add_executable(quadsim_bench bench_closed_loop.cpp)
-target_link_libraries(quadsim_bench PRIVATE quadsim::cli benchmark::benchmark)
+target_link_libraries(quadsim_bench PRIVATE quadsim_bare_hdf5 quadsim::cli benchmark::benchmark)
 
 # The paper scenario's closed loop written by hand (bench/handwritten/): the reference
 # the engine's speed is measured against. Nothing of the engine, the same Boost.Odeint
@@ -25,6 +33,9 @@ if(QUADSIM_BUILD_TESTS)
   add_executable(test_handwritten_agreement handwritten/test_handwritten_agreement.cpp)
   target_link_libraries(test_handwritten_agreement PRIVATE quadsim_handwritten quadsim::engine GTest::gtest_main)
   gtest_discover_tests(test_handwritten_agreement DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+  add_executable(test_bare_hdf5_writer bare_hdf5/test_bare_hdf5_writer.cpp)
+  target_link_libraries(test_bare_hdf5_writer PRIVATE quadsim_bare_hdf5 quadsim::cli GTest::gtest_main)
+  gtest_discover_tests(test_bare_hdf5_writer DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 endif()
 
 # What the first touch of a page of memory costs (docs/performance.md §5).

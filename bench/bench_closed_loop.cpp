@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "analysis/metrics.hpp"
+#include "bench/bare_hdf5/bare_hdf5_writer.hpp"
 #include "engine/closed_loop.hpp"
 #include "engine/simulation.hpp"
 #include "experiments/common/allocator.hpp"
@@ -101,15 +102,20 @@ BENCHMARK_CAPTURE(BM_PaperScenario, rk4, std::string("rk4"))->Unit(benchmark::kM
 // run attributes (metrics included). `hdf5` writes them with RunStreamWriter into a
 // results file (uncompressed, simulate's default) and commits it; `discarded` does the
 // same work with a sink that drops the rows. hdf5 against BM_PaperScenario/rk45 is the
-// cost of writing the results (bench/performance_table.py).
+// cost of writing the results (bench/performance_table.py). `bare_hdf5` writes the same
+// file with bare HDF5 calls (bench/bare_hdf5/, the same file: BareHdf5Writer.*): the
+// floor of the layout, against which hdf5 is the cost of ResultsFile's own work
+// (docs/performance.md §11).
 class DiscardingSink final : public RunSink {
  public:
   void begin(const RunResult& layout) override { benchmark::DoNotOptimize(layout.state.cols()); }
   void append(const RunResult& chunk) override { benchmark::DoNotOptimize(chunk.state.data.data()); }
 };
 
-void BM_PaperScenarioOutput(benchmark::State& state, bool write_file) {
-  const cli::LoadedConfig cfg = cli::load_config(std::nullopt, {"integrator.name=rk45"});
+enum class Output { kDiscarded, kHdf5, kBareHdf5 };
+
+void BM_PaperScenarioOutput(benchmark::State& state, Output output, const std::string& integrator) {
+  const cli::LoadedConfig cfg = cli::load_config(std::nullopt, {"integrator.name=" + integrator});
   const Window window = default_window(cfg.scenario);
   const double tolerance = 1e-9 * std::max(1.0, window.t_b);
   const std::filesystem::path dir =
@@ -121,7 +127,19 @@ void BM_PaperScenarioOutput(benchmark::State& state, bool write_file) {
     RunOptions options;
     options.keep_from = window.t_a - tolerance;
     options.keep_to = window.t_b + tolerance;
-    if (write_file) {
+    if (output == Output::kBareHdf5) {
+      state.PauseTiming();
+      std::filesystem::remove(path);
+      state.ResumeTiming();
+      Attributes file_attrs = standard_file_attributes(cfg.effective_text);
+      file_attrs.emplace_back("configuration_source", cfg.source_text);
+      file_attrs.emplace_back("program", std::string("simulate"));
+      bench::BareHdf5Writer writer(path, "run", std::move(file_attrs));
+      options.sink = &writer;
+      const RunResult run = simulate(cfg.scenario, options);
+      writer.finish(run_group_attributes(run, cli::run_attributes(cfg.scenario, run)));
+      stats = run.stats;
+    } else if (output == Output::kHdf5) {
       // A new file each time, as `--out f.h5` writes one: deleting the previous file is
       // the file system's work of --overwrite, not of writing results, and stays untimed.
       state.PauseTiming();
@@ -151,8 +169,15 @@ void BM_PaperScenarioOutput(benchmark::State& state, bool write_file) {
   std::filesystem::remove_all(dir);
   state.counters["rhs_evals"] = static_cast<double>(stats.rhs_evals);
 }
-BENCHMARK_CAPTURE(BM_PaperScenarioOutput, discarded, false)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_PaperScenarioOutput, hdf5, true)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PaperScenarioOutput, discarded, Output::kDiscarded, std::string("rk45"))
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PaperScenarioOutput, hdf5, Output::kHdf5, std::string("rk45"))->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PaperScenarioOutput, bare_hdf5, Output::kBareHdf5, std::string("rk45"))
+    ->Unit(benchmark::kMillisecond);
+// The same at the paper scenario's default integrator (cvode_bdf): the write is the same
+// work, the run it is added to three times longer.
+BENCHMARK_CAPTURE(BM_PaperScenarioOutput, hdf5_cvode_bdf, Output::kHdf5, std::string("cvode_bdf"))
+    ->Unit(benchmark::kMillisecond);
 
 // integrator.jacobian (docs/model.md §8.1): cvode_bdf with CVODE's difference quotients
 // against the closed loop's analytic Jacobian, on the stiff dc_motor case (k_m = 5000 1/s,

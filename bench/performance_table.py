@@ -12,7 +12,8 @@ the same machine load:
   quadsim_bench              RHS per reaching law and actuator, the paper scenario per
                              integrator, event mode against tanh eps = 1e-3, the analytic
                              Jacobian on the stiff dc_motor case, the run with and without
-                             its HDF5 file (BM_PaperScenarioOutput)
+                             its HDF5 file, and with the same file written by bare HDF5
+                             calls (BM_PaperScenarioOutput)
   quadsim_bench_handwritten  the same closed loop written by hand (bench/handwritten/)
   simulate                   whole processes, `simulate --set integrator.name=NAME --out
                              f.h5` for each integrator, --process-runs times each, wall
@@ -166,6 +167,12 @@ def per_round_ratio(num, den, k):
     return med([a[k] / b[k] for a, b in zip(num, den)])
 
 
+def per_round_ratio_of_costs(d, with_a, with_b, without, k):
+    """Median over the rounds of (a - without) / (b - without): what a adds against what b adds."""
+    return med([(a[k] - w[k]) / (b[k] - w[k]) for a, b, w in zip(d[with_a], d[with_b], d[without])
+                if b[k] > w[k]])
+
+
 def report(args, data, load_before, load_after):
     e, h = data["engine"], data["hand"]
     k = CLOCK[args.clock]
@@ -223,9 +230,24 @@ def report(args, data, load_before, load_after):
             "<= 1.5x", f"{r2000 / r20:.2f}x", "-", r2000 / r20 <= 1.5)
     out_hdf5, out_none = "BM_PaperScenarioOutput/hdf5", "BM_PaperScenarioOutput/discarded"
     plain = "BM_PaperScenario/rk45"
+    out_bare = "BM_PaperScenarioOutput/bare_hdf5"
     write_share = ratio(e[out_hdf5], e[plain]) - 1.0
-    row(f"writing the results, rk45 paper run ({fmt_t(judged(e, out_hdf5))} with the HDF5 file, "
-        f"{fmt_t(judged(e, plain))} without)", "<= +10 %", f"{write_share * 100:+.1f} %", "-", write_share <= 0.10)
+    if out_bare in e:
+        # the floor of the layout: the same file with bare HDF5 calls (bench/bare_hdf5/)
+        bare_share = ratio(e[out_bare], e[plain]) - 1.0
+        floor_text = f"bare HDF5 calls, the same file: {bare_share * 100:+.1f} % ({fmt_t(judged(e, out_bare))})"
+        floor_met = "+10 % with bare calls: " + ("yes" if bare_share <= 0.10 else "**no**")
+    else:
+        floor_text = floor_met = "-"
+    rows.append((f"writing the results, rk45 paper run ({fmt_t(judged(e, out_hdf5))} with the HDF5 file, "
+                 f"{fmt_t(judged(e, plain))} without)", "<= +10 %", f"{write_share * 100:+.1f} %", floor_text,
+                 "yes" if write_share <= 0.10 else "**no**", floor_met))
+    out_bdf, plain_bdf = "BM_PaperScenarioOutput/hdf5_cvode_bdf", "BM_PaperScenario/cvode_bdf"
+    if out_bdf in e:
+        bdf_share = ratio(e[out_bdf], e[plain_bdf]) - 1.0
+        row(f"writing the results, paper run at its defaults, cvode_bdf ({fmt_t(judged(e, out_bdf))} with the "
+            f"HDF5 file, {fmt_t(judged(e, plain_bdf))} without)", "<= +10 %", f"{bdf_share * 100:+.1f} %", "-",
+            bdf_share <= 0.10)
 
     print(f"{'CPU' if args.clock == 'cpu' else 'Wall-clock'} times (the other clock in brackets), medians of "
           f"{args.rounds} alternating rounds; load average {load_before[0]:.2f} "
@@ -273,6 +295,12 @@ def report(args, data, load_before, load_after):
           f"(all rows kept in memory, no attributes), {file_share * 100:+.1f} % against the same streamed run "
           f"with its attributes and a sink that drops the rows ({fmt_t(judged(e, out_none))}); "
           f"{other_name} {fmt_t(alt(e, out_hdf5))} against {fmt_t(alt(e, plain))}.")
+    if out_bare in e:
+        engine_cost = judged(e, out_hdf5) - judged(e, out_none)
+        bare_cost = judged(e, out_bare) - judged(e, out_none)
+        print(f"Against the same sink, the write costs {fmt_t(engine_cost)} through ResultsFile and "
+              f"{fmt_t(bare_cost)} with bare HDF5 calls ({ratio(e[out_bare], e[out_none]) * 100 - 100:+.1f} %; "
+              f"ResultsFile / bare, per round: {per_round_ratio_of_costs(e, out_hdf5, out_bare, out_none, k):.2f}x).")
 
 
 def main():

@@ -30,15 +30,6 @@ std::string codes_text(auto names) {
   return text;
 }
 
-// The columns and units attributes of a table's dataset.
-Attributes table_attributes(const Table& table, const std::string& where) {
-  if (!table.units.empty() && table.units.size() != table.cols())
-    throw ResultsFileError(fmt::format("table {} has {} units for {} columns", where, table.units.size(), table.cols()));
-  Attributes attributes{{"columns", join_names(table.columns, where)}};
-  if (!table.units.empty()) attributes.emplace_back("units", join_names(table.units, where));
-  return attributes;
-}
-
 const Attributes& time_attributes() {
   static const Attributes attributes = {{"columns", std::string("t")}, {"units", std::string("s")}};
   return attributes;
@@ -143,7 +134,7 @@ void RunStreamWriter::append(const RunResult& chunk) {
   }
 }
 
-void RunStreamWriter::finish(const RunResult& run, const Attributes& run_attributes) {
+Attributes run_group_attributes(const RunResult& run, const Attributes& run_attributes) {
   Attributes attributes = run_attributes;
   attributes.emplace_back("status", run.status.text());
   attributes.emplace_back("status_code", static_cast<long>(run.status.code));
@@ -151,7 +142,19 @@ void RunStreamWriter::finish(const RunResult& run, const Attributes& run_attribu
   for (const auto& [name, member] : kStatsCounters) attributes.emplace_back(name, run.stats.*member);
   attributes.emplace_back(kWallTimeName, run.stats.wall_time_s);
   attributes.emplace_back(kSamplesName, run.samples);
-  file_.set_attributes(group_, attributes);
+  return attributes;
+}
+
+Attributes table_attributes(const Table& table, const std::string& where) {
+  if (!table.units.empty() && table.units.size() != table.cols())
+    throw ResultsFileError(fmt::format("table {} has {} units for {} columns", where, table.units.size(), table.cols()));
+  Attributes attributes{{"columns", join_names(table.columns, where)}};
+  if (!table.units.empty()) attributes.emplace_back("units", join_names(table.units, where));
+  return attributes;
+}
+
+void RunStreamWriter::finish(const RunResult& run, const Attributes& run_attributes) {
+  file_.set_attributes(group_, run_group_attributes(run, run_attributes));
 }
 
 void write_run(ResultsFile& file, const std::string& run_name, const RunResult& run, const Attributes& run_attributes,

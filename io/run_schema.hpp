@@ -49,6 +49,15 @@ class RunStreamWriter final : public RunSink {
   std::vector<std::pair<std::string, std::size_t>> grid_tables_, step_tables_;  // path, columns
 };
 
+// The attributes of a run's group as RunStreamWriter::finish writes them: run_attributes,
+// then `status`, `status_code`, `t_reached` and the statistics of `run`
+// (docs/results_format.md §4).
+Attributes run_group_attributes(const RunResult& run, const Attributes& run_attributes);
+
+// The `columns` and `units` attributes of a table's dataset (docs/results_format.md §2);
+// `where` names the dataset in messages.
+Attributes table_attributes(const Table& table, const std::string& where);
+
 // The run as written: every Table with its columns and units, events, accepted-step
 // recordings when present, status and statistics.
 RunResult read_run(const std::filesystem::path& file, const std::string& run_name);

@@ -1,5 +1,6 @@
 # Fails (exit code 1, one line per violation) when a source file includes a header of a
-# folder its layer may not use, or when HDF5 is included outside io/.
+# folder its layer may not use, or when HDF5 is included outside io/ (and the
+# reference writer bench/bare_hdf5/).
 #   models <- controllers <- engine <- {io, analysis} <- experiments, python
 #   (fuzz/ uses experiments; bench/ uses everything); integrators (and their test
 #   problems, integrators/testset) use nothing of ours.
@@ -59,8 +60,11 @@ foreach(layer IN LISTS layers)
           endif()
         endif()
       endif()
-      if(line MATCHES "include[ \t]*[<\"](hdf5|H5)[^/]*\\.h" AND NOT layer STREQUAL "io")
-        message("layering: ${file} (${layer}) includes HDF5; only io/ may")
+      # bench/bare_hdf5/ is the exception: the results layout written with bare HDF5
+      # calls, the floor ResultsFile is timed against (docs/performance.md §11).
+      if(line MATCHES "include[ \t]*[<\"](hdf5|H5)[^/]*\\.h" AND NOT layer STREQUAL "io"
+         AND NOT file MATCHES "^bench/bare_hdf5/")
+        message("layering: ${file} (${layer}) includes HDF5; only io/ and bench/bare_hdf5/ may")
         math(EXPR violations "${violations} + 1")
       endif()
     endforeach()

@@ -1,0 +1,149 @@
+#include "bench/bare_hdf5/bare_hdf5_writer.hpp"
+
+#include <hdf5.h>
+
+#include <cstdio>
+#include <stdexcept>
+#include <variant>
+
+#include "io/run_schema.hpp"
+
+namespace quadsim::bench {
+namespace {
+
+constexpr hsize_t kChunkRows = 1024;  // the run datasets' chunk (docs/results_format.md §1)
+
+hid_t checked(hid_t id, const char* call) {
+  if (id < 0) throw std::runtime_error(std::string("HDF5 ") + call + " failed");
+  return id;
+}
+
+void write_attributes(hid_t object, const Attributes& attributes, hid_t string_type, hid_t scalar) {
+  for (const auto& [name, value] : attributes) {
+    hid_t attribute = -1;
+    if (const auto* s = std::get_if<std::string>(&value)) {
+      attribute = checked(H5Acreate2(object, name.c_str(), string_type, scalar, H5P_DEFAULT, H5P_DEFAULT), "H5Acreate2");
+      const char* text = s->c_str();
+      checked(H5Awrite(attribute, string_type, &text), "H5Awrite");
+    } else if (const auto* l = std::get_if<long>(&value)) {
+      attribute = checked(H5Acreate2(object, name.c_str(), H5T_STD_I64LE, scalar, H5P_DEFAULT, H5P_DEFAULT), "H5Acreate2");
+      const long long v = *l;
+      checked(H5Awrite(attribute, H5T_NATIVE_LLONG, &v), "H5Awrite");
+    } else if (const auto* d = std::get_if<double>(&value)) {
+      attribute = checked(H5Acreate2(object, name.c_str(), H5T_IEEE_F64LE, scalar, H5P_DEFAULT, H5P_DEFAULT), "H5Acreate2");
+      checked(H5Awrite(attribute, H5T_NATIVE_DOUBLE, d), "H5Awrite");
+    } else {
+      const auto& v = std::get<std::vector<double>>(value);
+      const hsize_t n = v.size();
+      const hid_t space = checked(n > 0 ? H5Screate_simple(1, &n, nullptr) : H5Screate(H5S_NULL), "H5Screate");
+      attribute = H5Acreate2(object, name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT);
+      H5Sclose(space);
+      checked(attribute, "H5Acreate2");
+      if (n > 0) checked(H5Awrite(attribute, H5T_NATIVE_DOUBLE, v.data()), "H5Awrite");
+    }
+    H5Aclose(attribute);
+  }
+}
+
+}  // namespace
+
+BareHdf5Writer::BareHdf5Writer(std::filesystem::path final_path, std::string run_name, Attributes file_attributes)
+    : final_path_(std::move(final_path)), run_name_(std::move(run_name)), file_attributes_(std::move(file_attributes)) {
+  std::string name = final_path_.filename().string();
+  name.insert(0, 1, '.');
+  temporary_path_ = final_path_.parent_path() / (name + ".bare.tmp");
+}
+
+BareHdf5Writer::~BareHdf5Writer() {
+  close_all();
+  if (!temporary_path_.empty()) std::remove(temporary_path_.c_str());
+}
+
+void BareHdf5Writer::close_all() noexcept {
+  for (const std::int64_t d : datasets_) H5Dclose(d);
+  datasets_.clear();
+  if (run_ >= 0) H5Gclose(run_);
+  if (runs_ >= 0) H5Gclose(runs_);
+  if (scalar_ >= 0) H5Sclose(scalar_);
+  if (string_type_ >= 0) H5Tclose(string_type_);
+  if (file_ >= 0) H5Fclose(file_);
+  run_ = runs_ = scalar_ = string_type_ = file_ = -1;
+}
+
+void BareHdf5Writer::begin(const RunResult& layout) {
+  const hid_t fapl = checked(H5Pcreate(H5P_FILE_ACCESS), "H5Pcreate");
+  H5Pset_libver_bounds(fapl, H5F_LIBVER_V18, H5F_LIBVER_V18);  // the format of docs/results_format.md §1
+  file_ = H5Fcreate(temporary_path_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
+  H5Pclose(fapl);
+  checked(file_, "H5Fcreate");
+  string_type_ = checked(H5Tcopy(H5T_C_S1), "H5Tcopy");
+  H5Tset_size(string_type_, H5T_VARIABLE);
+  H5Tset_cset(string_type_, H5T_CSET_UTF8);
+  scalar_ = checked(H5Screate(H5S_SCALAR), "H5Screate");
+  write_attributes(file_, file_attributes_, string_type_, scalar_);
+  runs_ = checked(H5Gcreate2(file_, "runs", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "H5Gcreate2");
+  run_ = checked(H5Gcreate2(runs_, run_name_.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "H5Gcreate2");
+
+  const hid_t dcpl = checked(H5Pcreate(H5P_DATASET_CREATE), "H5Pcreate");
+  H5Pset_fill_time(dcpl, H5D_FILL_TIME_NEVER);
+  const hid_t dapl = checked(H5Pcreate(H5P_DATASET_ACCESS), "H5Pcreate");
+  H5Pset_chunk_cache(dapl, 0, 0, 1.0);
+  const auto create = [&](const char* name, std::size_t cols, const Attributes& attributes) {
+    const int rank = cols == 0 ? 1 : 2;
+    const hsize_t dims[2] = {0, cols}, max_dims[2] = {H5S_UNLIMITED, cols}, chunk[2] = {kChunkRows, cols};
+    H5Pset_chunk(dcpl, rank, chunk);
+    const hid_t space = checked(H5Screate_simple(rank, dims, max_dims), "H5Screate_simple");
+    const hid_t dataset = H5Dcreate2(run_, name, H5T_IEEE_F64LE, space, H5P_DEFAULT, dcpl, dapl);
+    H5Sclose(space);
+    datasets_.push_back(checked(dataset, "H5Dcreate2"));
+    cols_.push_back(cols);
+    write_attributes(dataset, attributes, string_type_, scalar_);
+  };
+  create("t", 0, {{"columns", std::string("t")}, {"units", std::string("s")}});
+  for (const auto& [name, table] : {std::pair<const char*, const Table*>{"state", &layout.state},
+                                    {"aux_state", &layout.aux_state}, {"control", &layout.control},
+                                    {"surface", &layout.surface}, {"gain", &layout.gain},
+                                    {"reference", &layout.reference}})
+    create(name, table->cols(), table_attributes(*table, name));
+  H5Pclose(dapl);
+  H5Pclose(dcpl);
+}
+
+void BareHdf5Writer::append(const RunResult& chunk) {
+  const hsize_t n = chunk.t.size();
+  if (n == 0) return;
+  const double* values[] = {chunk.t.data(),           chunk.state.data.data(), chunk.aux_state.data.data(),
+                            chunk.control.data.data(), chunk.surface.data.data(), chunk.gain.data.data(),
+                            chunk.reference.data.data()};
+  for (std::size_t k = 0; k < datasets_.size(); ++k) {
+    const int rank = cols_[k] == 0 ? 1 : 2;
+    const hsize_t extent[2] = {rows_ + n, cols_[k]}, start[2] = {rows_, 0}, count[2] = {n, cols_[k]};
+    checked(H5Dset_extent(datasets_[k], extent), "H5Dset_extent");
+    const hid_t file_space = checked(H5Dget_space(datasets_[k]), "H5Dget_space");
+    H5Sselect_hyperslab(file_space, H5S_SELECT_SET, start, nullptr, count, nullptr);
+    const hid_t memory_space = H5Screate_simple(rank, count, nullptr);
+    const herr_t status = H5Dwrite(datasets_[k], H5T_NATIVE_DOUBLE, memory_space, file_space, H5P_DEFAULT, values[k]);
+    H5Sclose(memory_space);
+    H5Sclose(file_space);
+    checked(status, "H5Dwrite");
+  }
+  rows_ += n;
+}
+
+void BareHdf5Writer::finish(const Attributes& run_group_attributes) {
+  write_attributes(run_, run_group_attributes, string_type_, scalar_);
+  for (const std::int64_t d : datasets_) H5Dclose(d);
+  datasets_.clear();
+  H5Gclose(run_);
+  H5Gclose(runs_);
+  H5Sclose(scalar_);
+  H5Tclose(string_type_);
+  run_ = runs_ = scalar_ = string_type_ = -1;
+  const herr_t closed = H5Fclose(file_);
+  file_ = -1;
+  checked(closed, "H5Fclose");
+  if (std::rename(temporary_path_.c_str(), final_path_.c_str()) != 0) throw std::runtime_error("rename failed");
+  temporary_path_.clear();
+}
+
+}  // namespace quadsim::bench
