@@ -79,17 +79,31 @@ std::string child(const std::string& where, std::string_view name) {
   return fmt::format("{}{}{}", where, where.ends_with('/') ? "" : "/", name);
 }
 
-[[noreturn]] void fail(std::string_view call, const std::string& where) {
-  throw ResultsIoError(fmt::format("HDF5 {} failed for {}{}", call, where, hdf5_error_detail()));
+// An attribute named in a message, "OBJECT attribute 'NAME'", formatted only when a
+// message needs it: a file has over a hundred attributes, and every call names its
+// object in case it fails.
+struct AttributeWhere {
+  const std::string& object;
+  const std::string& name;
+};
+
+const std::string& describe(const std::string& where) { return where; }
+std::string describe(const AttributeWhere& where) { return fmt::format("{} attribute '{}'", where.object, where.name); }
+
+template <typename Where>
+[[noreturn]] void fail(std::string_view call, const Where& where) {
+  throw ResultsIoError(fmt::format("HDF5 {} failed for {}{}", call, describe(where), hdf5_error_detail()));
 }
 
 // hid_t (an identifier) and herr_t / htri_t (a status) are distinct integer types.
-hid_t check_id(hid_t id, std::string_view call, const std::string& where) {
+template <typename Where = std::string>
+hid_t check_id(hid_t id, std::string_view call, const Where& where) {
   if (id < 0) fail(call, where);
   return id;
 }
 
-int check_status(int status, std::string_view call, const std::string& where) {
+template <typename Where = std::string>
+int check_status(int status, std::string_view call, const Where& where) {
   if (status < 0) fail(call, where);
   return status;
 }
@@ -107,7 +121,7 @@ TypeHandle utf8_string_type(const std::string& where) {
 // before this batch; a new object has none, and the look-up before each create (a search
 // of its attribute index) is then skipped unless the create itself finds the name taken.
 AttributeHandle create_attribute(hid_t object, const std::string& name, hid_t file_type, hid_t space,
-                                 bool had_attributes, const std::string& where) {
+                                 bool had_attributes, const AttributeWhere& where) {
   if (!had_attributes) {
     const hid_t id = H5Acreate2(object, name.c_str(), file_type, space, H5P_DEFAULT, H5P_DEFAULT);
     if (id >= 0) return AttributeHandle(id);
@@ -120,7 +134,7 @@ AttributeHandle create_attribute(hid_t object, const std::string& name, hid_t fi
 
 void write_attribute(hid_t object, const std::string& name, const AttributeValue& value, hid_t string_type,
                      bool had_attributes, const std::string& object_where) {
-  const std::string where = fmt::format("{} attribute '{}'", object_where, name);
+  const AttributeWhere where{object_where, name};
   if (const auto* s = std::get_if<std::string>(&value)) {
     const hid_t type = string_type;
     const DataspaceHandle space(check_id(H5Screate(H5S_SCALAR), "H5Screate", where));
