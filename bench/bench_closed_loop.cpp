@@ -176,7 +176,11 @@ BENCHMARK_CAPTURE(BM_PaperScenarioOutput, bare_hdf5, Output::kBareHdf5, std::str
     ->Unit(benchmark::kMillisecond);
 // The same at the paper scenario's default integrator (cvode_bdf): the write is the same
 // work, the run it is added to three times longer.
+BENCHMARK_CAPTURE(BM_PaperScenarioOutput, discarded_cvode_bdf, Output::kDiscarded, std::string("cvode_bdf"))
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_PaperScenarioOutput, hdf5_cvode_bdf, Output::kHdf5, std::string("cvode_bdf"))
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PaperScenarioOutput, bare_hdf5_cvode_bdf, Output::kBareHdf5, std::string("cvode_bdf"))
     ->Unit(benchmark::kMillisecond);
 
 // integrator.jacobian (docs/model.md §8.1): cvode_bdf with CVODE's difference quotients

@@ -232,22 +232,24 @@ def report(args, data, load_before, load_after):
     plain = "BM_PaperScenario/rk45"
     out_bare = "BM_PaperScenarioOutput/bare_hdf5"
     write_share = ratio(e[out_hdf5], e[plain]) - 1.0
-    if out_bare in e:
-        # the floor of the layout: the same file with bare HDF5 calls (bench/bare_hdf5/)
-        bare_share = ratio(e[out_bare], e[plain]) - 1.0
-        floor_text = f"bare HDF5 calls, the same file: {bare_share * 100:+.1f} % ({fmt_t(judged(e, out_bare))})"
-        floor_met = "+10 % with bare calls: " + ("yes" if bare_share <= 0.10 else "**no**")
-    else:
-        floor_text = floor_met = "-"
-    rows.append((f"writing the results, rk45 paper run ({fmt_t(judged(e, out_hdf5))} with the HDF5 file, "
-                 f"{fmt_t(judged(e, plain))} without)", "<= +10 %", f"{write_share * 100:+.1f} %", floor_text,
-                 "yes" if write_share <= 0.10 else "**no**", floor_met))
-    out_bdf, plain_bdf = "BM_PaperScenarioOutput/hdf5_cvode_bdf", "BM_PaperScenario/cvode_bdf"
-    if out_bdf in e:
-        bdf_share = ratio(e[out_bdf], e[plain_bdf]) - 1.0
-        row(f"writing the results, paper run at its defaults, cvode_bdf ({fmt_t(judged(e, out_bdf))} with the "
-            f"HDF5 file, {fmt_t(judged(e, plain_bdf))} without)", "<= +10 %", f"{bdf_share * 100:+.1f} %", "-",
-            bdf_share <= 0.10)
+
+    def write_row(label, with_file, with_bare, without):
+        share = ratio(e[with_file], e[without]) - 1.0
+        if with_bare in e:
+            # the floor of the layout: the same file with bare HDF5 calls (bench/bare_hdf5/)
+            bare_share = ratio(e[with_bare], e[without]) - 1.0
+            floor_text = f"bare HDF5 calls, the same file: {bare_share * 100:+.1f} % ({fmt_t(judged(e, with_bare))})"
+            floor_met = "+10 % with bare calls: " + ("yes" if bare_share <= 0.10 else "**no**")
+        else:
+            floor_text = floor_met = "-"
+        rows.append((f"writing the results, {label} ({fmt_t(judged(e, with_file))} with the HDF5 file, "
+                     f"{fmt_t(judged(e, without))} without)", "<= +10 %", f"{share * 100:+.1f} %", floor_text,
+                     "yes" if share <= 0.10 else "**no**", floor_met))
+
+    write_row("rk45 paper run", out_hdf5, out_bare, plain)
+    if "BM_PaperScenarioOutput/hdf5_cvode_bdf" in e:
+        write_row("paper run at its defaults, cvode_bdf", "BM_PaperScenarioOutput/hdf5_cvode_bdf",
+                  "BM_PaperScenarioOutput/bare_hdf5_cvode_bdf", "BM_PaperScenario/cvode_bdf")
 
     print(f"{'CPU' if args.clock == 'cpu' else 'Wall-clock'} times (the other clock in brackets), medians of "
           f"{args.rounds} alternating rounds; load average {load_before[0]:.2f} "
