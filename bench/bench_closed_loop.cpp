@@ -183,6 +183,48 @@ BENCHMARK_CAPTURE(BM_PaperScenarioOutput, hdf5_cvode_bdf, Output::kHdf5, std::st
 BENCHMARK_CAPTURE(BM_PaperScenarioOutput, bare_hdf5_cvode_bdf, Output::kBareHdf5, std::string("cvode_bdf"))
     ->Unit(benchmark::kMillisecond);
 
+// The write alone, outside any run: the rk45 paper run's records, made once, written to
+// a new file per iteration through ResultsFile (`hdf5`) and with bare HDF5 calls
+// (`bare_hdf5`), in one piece of 2001 rows. With the caches warm from the previous
+// write, this is the least the layout costs (docs/performance.md §11).
+void BM_ResultsWriteOnly(benchmark::State& state, Output output) {
+  const cli::LoadedConfig cfg = cli::load_config(std::nullopt, {"integrator.name=rk45"});
+  const Window window = default_window(cfg.scenario);
+  const double tolerance = 1e-9 * std::max(1.0, window.t_b);
+  RunOptions options;
+  options.keep_from = window.t_a - tolerance;
+  options.keep_to = window.t_b + tolerance;
+  const RunResult run = simulate(cfg.scenario, options);
+  const Attributes run_attrs = cli::run_attributes(cfg.scenario, run);
+  Attributes file_attrs = standard_file_attributes(cfg.effective_text);
+  file_attrs.emplace_back("configuration_source", cfg.source_text);
+  file_attrs.emplace_back("program", std::string("simulate"));
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("quadsim_bench_write_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path path = dir / "f.h5";
+  for (auto _ : state) {
+    state.PauseTiming();
+    std::filesystem::remove(path);
+    state.ResumeTiming();
+    if (output == Output::kBareHdf5) {
+      bench::BareHdf5Writer writer(path, "run", file_attrs);
+      writer.begin(run);
+      writer.append(run);
+      writer.finish(run_group_attributes(run, run_attrs));
+    } else {
+      ResultsFile results = ResultsFile::create(path, /*overwrite=*/true);
+      results.set_compression(0);
+      results.set_file_attributes(file_attrs);
+      write_run(results, "run", run, run_attrs, /*write_events=*/false);
+      results.commit();
+    }
+  }
+  std::filesystem::remove_all(dir);
+}
+BENCHMARK_CAPTURE(BM_ResultsWriteOnly, hdf5, Output::kHdf5)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_ResultsWriteOnly, bare_hdf5, Output::kBareHdf5)->Unit(benchmark::kMicrosecond);
+
 // integrator.jacobian (docs/model.md §8.1): cvode_bdf with CVODE's difference quotients
 // against the closed loop's analytic Jacobian, on the stiff dc_motor case (k_m = 5000 1/s,
 // rtol 1e-8, atol 1e-10; docs/model.md §3.4) and on the paper scenario at the defaults.
