@@ -20,28 +20,30 @@ hid_t checked(hid_t id, const char* call) {
 
 void write_attributes(hid_t object, const Attributes& attributes, hid_t string_type, hid_t scalar) {
   for (const auto& [name, value] : attributes) {
-    hid_t attribute = -1;
+    const std::vector<double>* array = std::get_if<std::vector<double>>(&value);
+    const hsize_t n = array != nullptr ? array->size() : 1;
+    hid_t space = scalar;
+    if (array != nullptr) space = checked(n > 0 ? H5Screate_simple(1, &n, nullptr) : H5Screate(H5S_NULL), "H5Screate");
+    const hid_t file_type = std::holds_alternative<std::string>(value) ? string_type
+                            : std::holds_alternative<long>(value)      ? H5T_STD_I64LE
+                                                                       : H5T_IEEE_F64LE;
+    const hid_t attribute = H5Acreate2(object, name.c_str(), file_type, space, H5P_DEFAULT, H5P_DEFAULT);
+    if (space != scalar) H5Sclose(space);
+    checked(attribute, "H5Acreate2");
+    herr_t status = 0;
     if (const auto* s = std::get_if<std::string>(&value)) {
-      attribute = checked(H5Acreate2(object, name.c_str(), string_type, scalar, H5P_DEFAULT, H5P_DEFAULT), "H5Acreate2");
       const char* text = s->c_str();
-      checked(H5Awrite(attribute, string_type, &text), "H5Awrite");
+      status = H5Awrite(attribute, string_type, &text);
     } else if (const auto* l = std::get_if<long>(&value)) {
-      attribute = checked(H5Acreate2(object, name.c_str(), H5T_STD_I64LE, scalar, H5P_DEFAULT, H5P_DEFAULT), "H5Acreate2");
       const long long v = *l;
-      checked(H5Awrite(attribute, H5T_NATIVE_LLONG, &v), "H5Awrite");
+      status = H5Awrite(attribute, H5T_NATIVE_LLONG, &v);
     } else if (const auto* d = std::get_if<double>(&value)) {
-      attribute = checked(H5Acreate2(object, name.c_str(), H5T_IEEE_F64LE, scalar, H5P_DEFAULT, H5P_DEFAULT), "H5Acreate2");
-      checked(H5Awrite(attribute, H5T_NATIVE_DOUBLE, d), "H5Awrite");
-    } else {
-      const auto& v = std::get<std::vector<double>>(value);
-      const hsize_t n = v.size();
-      const hid_t space = checked(n > 0 ? H5Screate_simple(1, &n, nullptr) : H5Screate(H5S_NULL), "H5Screate");
-      attribute = H5Acreate2(object, name.c_str(), H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT);
-      H5Sclose(space);
-      checked(attribute, "H5Acreate2");
-      if (n > 0) checked(H5Awrite(attribute, H5T_NATIVE_DOUBLE, v.data()), "H5Awrite");
+      status = H5Awrite(attribute, H5T_NATIVE_DOUBLE, d);
+    } else if (n > 0) {
+      status = H5Awrite(attribute, H5T_NATIVE_DOUBLE, array->data());
     }
     H5Aclose(attribute);
+    checked(status, "H5Awrite");
   }
 }
 
