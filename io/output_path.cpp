@@ -1,5 +1,6 @@
 #include "io/output_path.hpp"
 
+#include <dirent.h>
 #include <fcntl.h>
 #include <signal.h>
 #include <unistd.h>
@@ -129,12 +130,17 @@ void create_output_folders(const fs::path& final_path) {
 
 int remove_stale_temporaries(const fs::path& final_path) {
   const std::string prefix = fmt::format(".{}.", final_path.filename().string());
-  std::error_code ec;
+  const fs::path folder = folder_of(final_path);
+  // readdir rather than std::filesystem::directory_iterator: a results folder may hold
+  // thousands of files, and the iterator builds a path for every entry, which the
+  // prefix test below rejects for nearly all of them (docs/performance.md §11).
+  DIR* const dir = ::opendir(folder.c_str());
+  if (dir == nullptr) return 0;
   int removed = 0;
-  for (fs::directory_iterator it(folder_of(final_path), ec), end; !ec && it != end; it.increment(ec)) {
-    const std::string name = it->path().filename().string();
+  while (const dirent* entry = ::readdir(dir)) {
+    const std::string_view name(entry->d_name);
     if (!name.starts_with(prefix)) continue;
-    std::string_view rest = std::string_view(name).substr(prefix.size());
+    std::string_view rest = name.substr(prefix.size());
     bool summary_table = false;  // a summary table's: ".NAME.sweep.PID.tmp"
     if (rest.starts_with("tmp.")) {
       rest.remove_prefix(4);
@@ -158,8 +164,9 @@ int remove_stale_temporaries(const fs::path& final_path) {
     if (pid <= 0 || pid == static_cast<long>(::getpid())) continue;
     if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;  // alive (or not ours to judge)
     std::error_code ignored;
-    if (fs::remove(it->path(), ignored)) ++removed;
+    if (fs::remove(folder / name, ignored)) ++removed;
   }
+  ::closedir(dir);
   return removed;
 }
 
