@@ -1,4 +1,5 @@
-# HDF5 files, the run schema and provenance: the only code that includes HDF5.
+# HDF5 files, the run schema and provenance: the only code that includes HDF5 (besides
+# the benchmark's reference writer, bench/bare_hdf5/).
 quadsim_library(io hdf5_file.cpp output_path.cpp run_schema.cpp provenance.cpp summary_table.cpp)
 # HDF5::HDF5 (an imported target, its headers included as system headers) rather than
 # library paths, so that the installed package finds HDF5 where the consumer has it.

@@ -1,6 +1,7 @@
 #pragma once
-// HDF5 files, thinly wrapped (docs/results_format.md §1). io/ is the only code that
-// includes hdf5.h, and only in its .cpp files: this header exposes no HDF5 types.
+// HDF5 files, thinly wrapped (docs/results_format.md §1). io/ is the only code of the
+// engine and its programs that includes hdf5.h (the benchmark's reference writer,
+// bench/bare_hdf5/, aside), and only in its .cpp files: this header exposes no HDF5 types.
 // Objects are named by absolute paths ("/runs/nominal/state"; "/" is the file).
 //
 // 2-D datasets are row-major double, chunked; compressed (shuffle + deflate) on request:
