@@ -20,7 +20,6 @@
 #include "experiments/common/config.hpp"
 #include "experiments/common/reporting.hpp"
 #include "io/hdf5_file.hpp"
-#include "io/provenance.hpp"
 #include "io/run_schema.hpp"
 
 namespace quadsim {
@@ -127,30 +126,23 @@ void BM_PaperScenarioOutput(benchmark::State& state, Output output, const std::s
     RunOptions options;
     options.keep_from = window.t_a - tolerance;
     options.keep_to = window.t_b + tolerance;
-    if (output == Output::kBareHdf5) {
-      state.PauseTiming();
-      std::filesystem::remove(path);
-      state.ResumeTiming();
-      Attributes file_attrs = standard_file_attributes(cfg.effective_text);
-      file_attrs.emplace_back("configuration_source", cfg.source_text);
-      file_attrs.emplace_back("program", std::string("simulate"));
-      bench::BareHdf5Writer writer(path, "run", std::move(file_attrs));
-      options.sink = &writer;
-      const RunResult run = simulate(cfg.scenario, options);
-      writer.finish(run_group_attributes(run, cli::run_attributes(cfg.scenario, run)));
-      stats = run.stats;
-    } else if (output == Output::kHdf5) {
+    if (output != Output::kDiscarded) {
       // A new file each time, as `--out f.h5` writes one: deleting the previous file is
       // the file system's work of --overwrite, not of writing results, and stays untimed.
       state.PauseTiming();
       std::filesystem::remove(path);
       state.ResumeTiming();
+    }
+    if (output == Output::kBareHdf5) {
+      bench::BareHdf5Writer writer(path, "run", cli::program_file_attributes(cfg, "simulate"));
+      options.sink = &writer;
+      const RunResult run = simulate(cfg.scenario, options);
+      writer.finish(run_group_attributes(run, cli::run_attributes(cfg.scenario, run)));
+      stats = run.stats;
+    } else if (output == Output::kHdf5) {
       ResultsFile results = ResultsFile::create(path, /*overwrite=*/true);
       results.set_compression(0);
-      Attributes file_attrs = standard_file_attributes(cfg.effective_text);
-      file_attrs.emplace_back("configuration_source", cfg.source_text);
-      file_attrs.emplace_back("program", std::string("simulate"));
-      results.set_file_attributes(file_attrs);
+      results.set_file_attributes(cli::program_file_attributes(cfg, "simulate"));
       RunStreamWriter writer(results, "run", false, false);
       options.sink = &writer;
       const RunResult run = simulate(cfg.scenario, options);
@@ -196,9 +188,7 @@ void BM_ResultsWriteOnly(benchmark::State& state, Output output) {
   options.keep_to = window.t_b + tolerance;
   const RunResult run = simulate(cfg.scenario, options);
   const Attributes run_attrs = cli::run_attributes(cfg.scenario, run);
-  Attributes file_attrs = standard_file_attributes(cfg.effective_text);
-  file_attrs.emplace_back("configuration_source", cfg.source_text);
-  file_attrs.emplace_back("program", std::string("simulate"));
+  const Attributes file_attrs = cli::program_file_attributes(cfg, "simulate");
   const std::filesystem::path dir =
       std::filesystem::temp_directory_path() / ("quadsim_bench_write_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);

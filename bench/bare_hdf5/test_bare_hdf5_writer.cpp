@@ -18,7 +18,6 @@
 #include "engine/simulation.hpp"
 #include "experiments/common/config.hpp"
 #include "experiments/common/reporting.hpp"
-#include "io/provenance.hpp"
 #include "io/run_schema.hpp"
 
 namespace {
@@ -128,9 +127,7 @@ TEST(BareHdf5Writer, WritesTheFileOfTheEnginesRunStreamWriter) {
   const fs::path dir = fs::temp_directory_path() / ("quadsim_bare_hdf5_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const quadsim::cli::LoadedConfig cfg = quadsim::cli::load_config(std::nullopt, {"integrator.name=rk45"});
-  Attributes file_attributes = quadsim::standard_file_attributes(cfg.effective_text);
-  file_attributes.emplace_back("configuration_source", cfg.source_text);
-  file_attributes.emplace_back("program", std::string("simulate"));
+  const Attributes file_attributes = quadsim::cli::program_file_attributes(cfg, "simulate");
 
   quadsim::ResultsFile results = quadsim::ResultsFile::create(dir / "engine.h5", /*overwrite=*/true);
   results.set_compression(0);
