@@ -47,7 +47,8 @@ struct ChannelSignals {
 };
 
 struct ControllerInputs {
-  const PlantState* plant = nullptr;
+  // The 12 plant states (the order of plant_index), where the caller keeps them.
+  const double* plant = nullptr;
   CommandFilterState filter;
   ReferenceSample reference;
   // adaptive_integral: the six q_j states; other laws ignore it.
@@ -59,9 +60,8 @@ struct ControllerInputs {
   // Event mode (docs/event_mode.md): sw(S_j) replaced by these values (sigma_j, or the Filippov
   // equivalent value while sliding). nullptr in smooth mode.
   const std::array<double, kChannelCount>* switch_override = nullptr;
-  // Sines and cosines of the plant's angles when the caller has them (the closed loop
-  // shares them with the plant); nullptr: computed here.
-  const AttitudeTrig* trig = nullptr;
+  // Sines and cosines of the plant's angles (the closed loop shares them with the plant).
+  AttitudeTrig trig;
 };
 
 // What the control law computes for given switch values (BacksteppingSmc::finish): the
@@ -243,7 +243,7 @@ inline ChannelSignals BacksteppingSmc::channel_signals(int j, double p, double v
 template <class K>
 inline void BacksteppingSmc::prepare(const ControllerInputs& in, ControllerPreparation& prep) const {
   using namespace plant_index;
-  const PlantState& x = *in.plant;
+  const double* x = in.plant;
   const CommandFilterState& f = in.filter;
   // Surfaces of docs/model.md §4; the attitude channels track the command filter states.
   prep.channel[channel::kPhi] = channel_signals(channel::kPhi, x[kPhi], x[kPhiDot], {f.phi_f, f.phi_f_dot, 0.0});
@@ -294,16 +294,14 @@ inline void BacksteppingSmc::prepare(const ControllerInputs& in, ControllerPrepa
   } else {
     prep.smooth_sw.fill(0.0);
   }
-  const double cos_phi_cos_theta =
-      in.trig != nullptr ? in.trig->cphi * in.trig->cth : std::cos(x[kPhi]) * std::cos(x[kTheta]);
-  prep.cc = std::max(cos_phi_cos_theta, params_.cos_tilt_floor);
+  prep.cc = std::max(in.trig.cphi * in.trig.cth, params_.cos_tilt_floor);
 }
 
 template <class K>
 inline void BacksteppingSmc::finish(const ControllerInputs& in, const ControllerPreparation& prep,
                              const std::array<double, kChannelCount>& sw, ControlCommand& out) const {
   using namespace plant_index;
-  const PlantState& x = *in.plant;
+  const double* x = in.plant;
   const double m = vehicle_.m, g = vehicle_.g;
   // super_twisting: v_j_dot = -k2_j sw_j, with the switch values in effect.
   if (K::reaching_law(params_.reaching_law) == ReachingLaw::kSuperTwisting)

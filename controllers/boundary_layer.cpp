@@ -139,13 +139,12 @@ void boundary_layer_tanh(const std::array<double, 6>& x, std::array<double, 6>& 
 #if defined(__SSE2__)
   // Three independent pairs: their dependency chains overlap in the processor. A pair of
   // saturated or zero channels (a state far from the surfaces, or at rest) skips the
-  // kernel.
-  const Pair t0 = tanh_pair(_mm_loadu_pd(x.data()));
-  const Pair t1 = tanh_pair(_mm_loadu_pd(x.data() + 2));
-  const Pair t2 = tanh_pair(_mm_loadu_pd(x.data() + 4));
-  _mm_storeu_pd(y.data(), t0.v);
-  _mm_storeu_pd(y.data() + 2, t1.v);
-  _mm_storeu_pd(y.data() + 4, t2.v);
+  // kernel. The pair of y and z first and roll and pitch last, each stored when done:
+  // U1, then Ux and Uy wait on z, x and y, and roll and pitch enter only U2 and U3
+  // (docs/performance.md §12).
+  _mm_storeu_pd(y.data() + 4, tanh_pair(_mm_loadu_pd(x.data() + 4)).v);
+  _mm_storeu_pd(y.data() + 2, tanh_pair(_mm_loadu_pd(x.data() + 2)).v);
+  _mm_storeu_pd(y.data(), tanh_pair(_mm_loadu_pd(x.data())).v);
 #else
   for (int i = 0; i < 6; ++i) y[i] = boundary_layer_tanh(x[i]);
 #endif

@@ -93,13 +93,19 @@ void ClosedLoop::prepare_as(double t, std::span<const double> x, Prepared& p) co
   // The states the layout adds (make_state_layout): q_j for adaptive_integral, v_j for
   // super_twisting, the rotor speeds for dc_motor.
   const ReachingLaw law = K::reaching_law(scenario_.controller.reaching_law);
-  std::copy_n(x.begin(), 12, p.plant.begin());
-  p.trig = attitude_trig(x[kPhi], x[kTheta], x[kPsi]);
   ControllerInputs& in = p.inputs;
-  in.plant = &p.plant;
-  in.trig = &p.trig;
-  in.filter = {x[12], x[13], x[14], x[15]};
+  in.plant = x.data();
+  // The order is that of the path an evaluation's time waits on (docs/performance.md
+  // §12): sin(w t) and cos(w t) feed the references, the surfaces, their tanh and U1,
+  // on which the rest of the control waits; then the roll and pitch angles' sines and
+  // cosines (U1's cos phi cos theta). The yaw angle's, which only the plant's
+  // derivatives read, come last, while the processor still waits on the control.
   in.reference = reference_and_disturbance(t, &p.disturbance);
+  in.trig.sphi = std::sin(x[kPhi]);
+  in.trig.cphi = std::cos(x[kPhi]);
+  in.trig.sth = std::sin(x[kTheta]);
+  in.trig.cth = std::cos(x[kTheta]);
+  in.filter = {x[12], x[13], x[14], x[15]};
   if (law == ReachingLaw::kAdaptiveIntegral)
     for (int j = 0; j < kChannelCount; ++j) in.q_state[j] = x[layout_.q_offset + j];
   if (law == ReachingLaw::kSuperTwisting)
@@ -110,6 +116,8 @@ void ClosedLoop::prepare_as(double t, std::span<const double> x, Prepared& p) co
     in.measured_residual = rotor_speed_residual({p.rotors[0], p.rotors[1], p.rotors[2], p.rotors[3]});
   }
   controller_.prepare<K>(in, p.control);
+  in.trig.spsi = std::sin(x[kPsi]);
+  in.trig.cpsi = std::cos(x[kPsi]);
 }
 
 template <class K>
@@ -123,7 +131,7 @@ void ClosedLoop::derivatives(const Prepared& p, const Evaluation& e, std::span<c
                              std::span<double> dxdt) const {
   const ControlCommand& ctl = e.control;
   const ReachingLaw law = K::reaching_law(scenario_.controller.reaching_law);
-  plant_.derivatives<K>(p.plant, p.trig, e.actuator.applied, e.actuator.residual, p.disturbance, dxdt);
+  plant_.derivatives<K>(x, p.inputs.trig, e.actuator.applied, e.actuator.residual, p.disturbance, dxdt);
 
   // Command filter (docs/model.md §4.1).
   dxdt[12] = x[13];

@@ -110,14 +110,12 @@ class ClosedLoop final : public OdeSystem {
 
   // The part of an evaluation at (t, x) that does not depend on the switch values
   // (trigonometry, reference, disturbance, surfaces and gains), for several evaluations
-  // at one point (event mode's equivalent-value solves). Holds pointers into itself:
-  // not copyable.
+  // at one point (event mode's equivalent-value solves). It points at the state x it was
+  // prepared from, which must stay where it is while the Prepared is used: not copyable.
   struct Prepared {
     Prepared() = default;
     Prepared(const Prepared&) = delete;
     Prepared& operator=(const Prepared&) = delete;
-    PlantState plant;
-    AttitudeTrig trig;
     DisturbanceSample disturbance;
     ControllerInputs inputs;
     ControllerPreparation control;

@@ -72,9 +72,10 @@ class Quadrotor {
                    const std::array<double, 6>& d, PlantState& dxdt) const;
   // The same with the angles' sines and cosines given (trig of x's phi, theta, psi), for
   // the configuration choice K (RuntimeModelChoice: the friction form configured), into
-  // the first 12 entries of dxdt (a PlantState, or the closed loop's span).
-  template <class K = RuntimeModelChoice, class Out = PlantState>
-  void derivatives(const PlantState& x, const AttitudeTrig& trig, const Inputs& u, double omega_residual,
+  // the first 12 entries of dxdt (a PlantState, or the closed loop's span), from the
+  // first 12 entries of x (a PlantState, or the closed loop's state where it is kept).
+  template <class K = RuntimeModelChoice, class In = PlantState, class Out = PlantState>
+  void derivatives(const In& x, const AttitudeTrig& trig, const Inputs& u, double omega_residual,
                    const std::array<double, 6>& d, Out& dxdt) const;
 
  private:
@@ -104,8 +105,8 @@ inline RotorSpeeds RotorAllocation::rotor_speeds(const Inputs& u) const {
           std::sqrt(std::max(s[3], 0.0))};
 }
 
-template <class K, class Out>
-inline void Quadrotor::derivatives(const PlantState& s, const AttitudeTrig& trig, const Inputs& u, double om,
+template <class K, class In, class Out>
+inline void Quadrotor::derivatives(const In& s, const AttitudeTrig& trig, const Inputs& u, double om,
                                    const std::array<double, 6>& d, Out& dx) const {
   using namespace plant_index;
   const double p = s[kPhiDot], q = s[kThetaDot], r = s[kPsiDot];
