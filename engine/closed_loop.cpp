@@ -99,12 +99,16 @@ void ClosedLoop::prepare_as(double t, std::span<const double> x, Prepared& p) co
   // §12): sin(w t) and cos(w t) feed the references, the surfaces, their tanh and U1,
   // on which the rest of the control waits; then the roll and pitch angles' sines and
   // cosines (U1's cos phi cos theta). The yaw angle's, which only the plant's
-  // derivatives read, come last, while the processor still waits on the control.
+  // derivatives read, come last, while the processor still waits on the control. Each
+  // angle is read once, where its sine and cosine are wanted: p may share memory with x
+  // for all the compiler knows, and the sine and cosine of one value read are one sincos
+  // call, which the compiler places at the read.
   in.reference = reference_and_disturbance(t, &p.disturbance);
-  in.trig.sphi = std::sin(x[kPhi]);
-  in.trig.cphi = std::cos(x[kPhi]);
-  in.trig.sth = std::sin(x[kTheta]);
-  in.trig.cth = std::cos(x[kTheta]);
+  const double phi = x[kPhi], theta = x[kTheta];
+  in.trig.sphi = std::sin(phi);
+  in.trig.cphi = std::cos(phi);
+  in.trig.sth = std::sin(theta);
+  in.trig.cth = std::cos(theta);
   in.filter = {x[12], x[13], x[14], x[15]};
   if (law == ReachingLaw::kAdaptiveIntegral)
     for (int j = 0; j < kChannelCount; ++j) in.q_state[j] = x[layout_.q_offset + j];
@@ -116,8 +120,9 @@ void ClosedLoop::prepare_as(double t, std::span<const double> x, Prepared& p) co
     in.measured_residual = rotor_speed_residual({p.rotors[0], p.rotors[1], p.rotors[2], p.rotors[3]});
   }
   controller_.prepare<K>(in, p.control);
-  in.trig.spsi = std::sin(x[kPsi]);
-  in.trig.cpsi = std::cos(x[kPsi]);
+  const double psi = x[kPsi];
+  in.trig.spsi = std::sin(psi);
+  in.trig.cpsi = std::cos(psi);
 }
 
 template <class K>
