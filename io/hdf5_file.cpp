@@ -132,23 +132,22 @@ AttributeHandle create_attribute(hid_t object, const std::string& name, hid_t fi
                                   "H5Acreate2", where));
 }
 
+// string_type and scalar_space: one variable-length UTF-8 string type and one scalar
+// dataspace for all attributes of a batch (H5Acreate2 copies what it needs from them).
 void write_attribute(hid_t object, const std::string& name, const AttributeValue& value, hid_t string_type,
-                     bool had_attributes, const std::string& object_where) {
+                     hid_t scalar_space, bool had_attributes, const std::string& object_where) {
   const AttributeWhere where{object_where, name};
   if (const auto* s = std::get_if<std::string>(&value)) {
     const hid_t type = string_type;
-    const DataspaceHandle space(check_id(H5Screate(H5S_SCALAR), "H5Screate", where));
-    const AttributeHandle attr = create_attribute(object, name, type, space.get(), had_attributes, where);
+    const AttributeHandle attr = create_attribute(object, name, type, scalar_space, had_attributes, where);
     const char* text = s->c_str();
     check_status(H5Awrite(attr.get(), type, &text), "H5Awrite", where);
   } else if (const auto* l = std::get_if<long>(&value)) {
-    const DataspaceHandle space(check_id(H5Screate(H5S_SCALAR), "H5Screate", where));
-    const AttributeHandle attr = create_attribute(object, name, H5T_STD_I64LE, space.get(), had_attributes, where);
+    const AttributeHandle attr = create_attribute(object, name, H5T_STD_I64LE, scalar_space, had_attributes, where);
     const long long v = *l;
     check_status(H5Awrite(attr.get(), H5T_NATIVE_LLONG, &v), "H5Awrite", where);
   } else if (const auto* d = std::get_if<double>(&value)) {
-    const DataspaceHandle space(check_id(H5Screate(H5S_SCALAR), "H5Screate", where));
-    const AttributeHandle attr = create_attribute(object, name, H5T_IEEE_F64LE, space.get(), had_attributes, where);
+    const AttributeHandle attr = create_attribute(object, name, H5T_IEEE_F64LE, scalar_space, had_attributes, where);
     check_status(H5Awrite(attr.get(), H5T_NATIVE_DOUBLE, d), "H5Awrite", where);
   } else {
     const auto& v = std::get<std::vector<double>>(value);
@@ -160,13 +159,25 @@ void write_attribute(hid_t object, const std::string& name, const AttributeValue
   }
 }
 
-void write_attributes(hid_t object, const Attributes& attributes, const std::string& where) {
+// The string type and the scalar dataspace every attribute of a file is written with,
+// made once per file (ResultsFile::Impl::attribute_types).
+struct AttributeTypes {
+  hid_t string_type;
+  hid_t scalar_space;
+};
+
+// `fresh`: the object was just created, so it has no attributes to replace.
+void write_attributes(hid_t object, const Attributes& attributes, const std::string& where, AttributeTypes types,
+                      bool fresh) {
   if (attributes.empty()) return;
-  H5O_info_t info;
-  check_status(H5Oget_info2(object, &info, H5O_INFO_NUM_ATTRS), "H5Oget_info2", where);
-  const TypeHandle string_type = utf8_string_type(where);
+  bool had_attributes = false;
+  if (!fresh) {
+    H5O_info_t info;
+    check_status(H5Oget_info2(object, &info, H5O_INFO_NUM_ATTRS), "H5Oget_info2", where);
+    had_attributes = info.num_attrs > 0;
+  }
   for (const auto& [name, value] : attributes)
-    write_attribute(object, name, value, string_type.get(), info.num_attrs > 0, where);
+    write_attribute(object, name, value, types.string_type, types.scalar_space, had_attributes, where);
 }
 
 AttributeHandle open_attribute(hid_t object, const std::string& name, const std::string& where) {
@@ -251,7 +262,7 @@ void apply_compression(hid_t dcpl, int level, const std::string& where) {
 // A rank-1 (dims = {N}) or rank-2 (dims = {N, cols}) row-major double dataset.
 // Chunked (and compressed at `level`) unless a dimension is zero (chunks must not be empty).
 void write_dataset(hid_t group, const std::string& name, const std::vector<hsize_t>& dims, const double* data,
-                   const Attributes& attributes, const std::string& group_where, int level) {
+                   const Attributes& attributes, const std::string& group_where, int level, AttributeTypes types) {
   const std::string where = child(group_where, name);
   const int rank = static_cast<int>(dims.size());
   const DataspaceHandle space(check_id(H5Screate_simple(rank, dims.data(), nullptr), "H5Screate_simple", where));
@@ -268,7 +279,7 @@ void write_dataset(hid_t group, const std::string& name, const std::vector<hsize
       "H5Dcreate2", where));
   if (!any_zero)
     check_status(H5Dwrite(dataset.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "H5Dwrite", where);
-  write_attributes(dataset.get(), attributes, where);
+  write_attributes(dataset.get(), attributes, where, types, true);
 }
 
 DatasetHandle open_dataset(hid_t group, const std::string& name, const std::string& where) {
@@ -364,9 +375,28 @@ struct ResultsFile::Impl {
   // a run appends to each of its datasets once per chunk, and opening one by its path
   // costs more than writing a chunk of rows (docs/performance.md §8).
   std::unordered_map<std::string, DatasetHandle> appending;
+  // The groups datasets were created in, kept open until commit, and the one access
+  // property list of the appended datasets: a run creates seven datasets in one group,
+  // and each look-up by path or new property list costs HDF5 calls of its own
+  // (docs/performance.md §13).
+  std::unordered_map<std::string, GroupHandle> parents;
+  PropListHandle append_access_list;
+  // What every attribute is written with (write_attributes), made at the first.
+  TypeHandle string_type;
+  DataspaceHandle scalar_space;
+
+  AttributeTypes attribute_types() {
+    if (!string_type.valid()) {
+      const std::string at = where("/");
+      string_type = utf8_string_type(at);
+      scalar_space = DataspaceHandle(check_id(H5Screate(H5S_SCALAR), "H5Screate", at));
+    }
+    return {string_type.get(), scalar_space.get()};
+  }
 
   ~Impl() {
     appending.clear();  // first: HDF5 keeps a file open while any of its objects is open
+    parents.clear();
     file.reset();  // after a failed write its close fails too; the id is not touched again
     if (!committed && !temporary_path.empty()) {
       std::error_code ignored;
@@ -379,10 +409,23 @@ struct ResultsFile::Impl {
   // rows of an uncompressed dataset straight to the file instead of copying them into
   // chunk buffers it allocates, fills and frees (docs/performance.md §5); the appends
   // write whole chunks where they can. Compressed chunks are still assembled in a buffer.
-  static PropListHandle append_access(const std::string& where) {
-    PropListHandle dapl(check_id(H5Pcreate(H5P_DATASET_ACCESS), "H5Pcreate", where));
-    check_status(H5Pset_chunk_cache(dapl.get(), 0, 0, H5D_CHUNK_CACHE_W0_DEFAULT), "H5Pset_chunk_cache", where);
-    return dapl;
+  hid_t append_access(const std::string& where) {
+    if (!append_access_list.valid()) {
+      PropListHandle dapl(check_id(H5Pcreate(H5P_DATASET_ACCESS), "H5Pcreate", where));
+      check_status(H5Pset_chunk_cache(dapl.get(), 0, 0, H5D_CHUNK_CACHE_W0_DEFAULT), "H5Pset_chunk_cache", where);
+      append_access_list = std::move(dapl);
+    }
+    return append_access_list.get();
+  }
+
+  // The group at group_path, opened once and kept open until commit.
+  hid_t parent_group(const std::string& group_path) {
+    const auto found = parents.find(group_path);
+    if (found != parents.end()) return found->second.get();
+    GroupHandle group(check_id(H5Gopen2(file.get(), group_path.c_str(), H5P_DEFAULT), "H5Gopen2", where(group_path)));
+    const hid_t id = group.get();
+    parents.emplace(group_path, std::move(group));
+    return id;
   }
 
   // The dataset at dataset_path, kept open for appending since its creation or its first
@@ -390,8 +433,7 @@ struct ResultsFile::Impl {
   hid_t appendable(const std::string& dataset_path, const std::string& where) {
     const auto found = appending.find(dataset_path);
     if (found != appending.end()) return found->second.get();
-    const PropListHandle dapl = append_access(where);
-    DatasetHandle dataset(check_id(H5Dopen2(file.get(), dataset_path.c_str(), dapl.get()), "H5Dopen2", where));
+    DatasetHandle dataset(check_id(H5Dopen2(file.get(), dataset_path.c_str(), append_access(where)), "H5Dopen2", where));
     const hid_t id = dataset.get();
     appending.emplace(dataset_path, std::move(dataset));
     return id;
@@ -441,7 +483,7 @@ const fs::path& ResultsFile::temporary_path() const { return impl_->temporary_pa
 void ResultsFile::set_file_attributes(const Attributes& attributes) {
   impl_->require_open("set_file_attributes");
   silence_hdf5_errors();
-  write_attributes(impl_->file.get(), attributes, impl_->where("/"));
+  write_attributes(impl_->file.get(), attributes, impl_->where("/"), impl_->attribute_types(), false);
 }
 
 void ResultsFile::set_compression(int level) {
@@ -455,7 +497,7 @@ void ResultsFile::set_attributes(const std::string& object_path, const Attribute
   silence_hdf5_errors();
   const std::string where = impl_->where(object_path);
   const ObjectHandle object(check_id(H5Oopen(impl_->file.get(), object_path.c_str(), H5P_DEFAULT), "H5Oopen", where));
-  write_attributes(object.get(), attributes, where);
+  write_attributes(object.get(), attributes, where, impl_->attribute_types(), false);
 }
 
 bool ResultsFile::exists(const std::string& object_path) const {
@@ -490,7 +532,7 @@ void ResultsFile::write_doubles(const std::string& dataset_path, std::span<const
                                        values.size(), dims.size()));
   const GroupHandle group(check_id(H5Gopen2(impl_->file.get(), parent.c_str(), H5P_DEFAULT), "H5Gopen2", parent_where));
   write_dataset(group.get(), name, std::vector<hsize_t>(dims.begin(), dims.end()), values.data(), attributes,
-                parent_where, impl_->compression);
+                parent_where, impl_->compression, impl_->attribute_types());
 }
 
 void ResultsFile::write_column(const std::string& dataset_path, const Column& column, const Attributes& attributes) {
@@ -514,7 +556,7 @@ void ResultsFile::write_column(const std::string& dataset_path, const Column& co
     if (n > 0)
       check_status(H5Dwrite(ds.get(), H5T_NATIVE_LLONG, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), "H5Dwrite",
                    where);
-    write_attributes(ds.get(), attributes, where);
+    write_attributes(ds.get(), attributes, where, impl_->attribute_types(), true);
     return;
   }
   const auto& strings = std::get<std::vector<std::string>>(column);
@@ -526,7 +568,7 @@ void ResultsFile::write_column(const std::string& dataset_path, const Column& co
       "H5Dcreate2", where));
   if (n > 0)
     check_status(H5Dwrite(ds.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, pointers.data()), "H5Dwrite", where);
-  write_attributes(ds.get(), attributes, where);
+  write_attributes(ds.get(), attributes, where, impl_->attribute_types(), true);
 }
 
 void ResultsFile::create_appendable(const std::string& dataset_path, ElementType type, std::size_t cols,
@@ -535,8 +577,7 @@ void ResultsFile::create_appendable(const std::string& dataset_path, ElementType
   silence_hdf5_errors();
   const auto [parent, name] = parent_and_name(dataset_path);
   const std::string where = impl_->where(dataset_path);
-  const GroupHandle group(
-      check_id(H5Gopen2(impl_->file.get(), parent.c_str(), H5P_DEFAULT), "H5Gopen2", impl_->where(parent)));
+  const hid_t group = impl_->parent_group(parent);
   const int rank = cols == 0 ? 1 : 2;
   const hsize_t dims[2] = {0, cols}, max_dims[2] = {H5S_UNLIMITED, cols};
   const hsize_t chunk[2] = {std::max<hsize_t>(1, chunk_rows), std::max<hsize_t>(1, cols)};
@@ -556,11 +597,10 @@ void ResultsFile::create_appendable(const std::string& dataset_path, ElementType
     string_type = utf8_string_type(where);
     file_type = string_type.get();
   }
-  const PropListHandle dapl = Impl::append_access(where);
   DatasetHandle dataset(check_id(
-      H5Dcreate2(group.get(), name.c_str(), file_type, space.get(), H5P_DEFAULT, dcpl.get(), dapl.get()),
+      H5Dcreate2(group, name.c_str(), file_type, space.get(), H5P_DEFAULT, dcpl.get(), impl_->append_access(where)),
       "H5Dcreate2", where));
-  write_attributes(dataset.get(), attributes, where);
+  write_attributes(dataset.get(), attributes, where, impl_->attribute_types(), true);
   impl_->appending.insert_or_assign(dataset_path, std::move(dataset));  // the appends follow
 }
 
@@ -636,6 +676,7 @@ void ResultsFile::commit() {
   const std::string where = impl_->where("/");
   // The datasets first: the file closes (and is complete on disk) only with its last object.
   impl_->appending.clear();
+  impl_->parents.clear();
   // A failed close (a full disk) leaves the id unusable: it is released, never closed again.
   if (H5Fclose(impl_->file.release()) < 0) fail("H5Fclose", where);
   const fs::path& final_path = impl_->final_path;
