@@ -132,8 +132,8 @@ AttributeHandle create_attribute(hid_t object, const std::string& name, hid_t fi
                                   "H5Acreate2", where));
 }
 
-// string_type and scalar_space: one variable-length UTF-8 string type and one scalar
-// dataspace for all attributes of a batch (H5Acreate2 copies what it needs from them).
+// string_type and scalar_space: the file's one variable-length UTF-8 string type and one
+// scalar dataspace for all its attributes (H5Acreate2 copies what it needs from them).
 void write_attribute(hid_t object, const std::string& name, const AttributeValue& value, hid_t string_type,
                      hid_t scalar_space, bool had_attributes, const std::string& object_where) {
   const AttributeWhere where{object_where, name};
