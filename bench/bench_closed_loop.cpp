@@ -115,8 +115,6 @@ enum class Output { kDiscarded, kHdf5, kBareHdf5 };
 
 void BM_PaperScenarioOutput(benchmark::State& state, Output output, const std::string& integrator) {
   const cli::LoadedConfig cfg = cli::load_config(std::nullopt, {"integrator.name=" + integrator});
-  const Window window = default_window(cfg.scenario);
-  const double tolerance = 1e-9 * std::max(1.0, window.t_b);
   const std::filesystem::path dir =
       std::filesystem::temp_directory_path() / ("quadsim_bench_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
@@ -124,8 +122,7 @@ void BM_PaperScenarioOutput(benchmark::State& state, Output output, const std::s
   IntegratorStats stats;
   for (auto _ : state) {
     RunOptions options;
-    options.keep_from = window.t_a - tolerance;
-    options.keep_to = window.t_b + tolerance;
+    cli::keep_metrics_window(cfg.scenario, options);
     if (output != Output::kDiscarded) {
       // A new file each time, as `--out f.h5` writes one: deleting the previous file is
       // the file system's work of --overwrite, not of writing results, and stays untimed.
@@ -181,11 +178,8 @@ BENCHMARK_CAPTURE(BM_PaperScenarioOutput, bare_hdf5_cvode_bdf, Output::kBareHdf5
 // write, this is the least the layout costs (docs/performance.md §11).
 void BM_ResultsWriteOnly(benchmark::State& state, Output output) {
   const cli::LoadedConfig cfg = cli::load_config(std::nullopt, {"integrator.name=rk45"});
-  const Window window = default_window(cfg.scenario);
-  const double tolerance = 1e-9 * std::max(1.0, window.t_b);
   RunOptions options;
-  options.keep_from = window.t_a - tolerance;
-  options.keep_to = window.t_b + tolerance;
+  cli::keep_metrics_window(cfg.scenario, options);
   const RunResult run = simulate(cfg.scenario, options);
   const Attributes run_attrs = cli::run_attributes(cfg.scenario, run);
   const Attributes file_attrs = cli::program_file_attributes(cfg, "simulate");

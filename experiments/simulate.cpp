@@ -59,10 +59,7 @@ int main(int argc, char** argv) {
     RunOptions options;
     options.record_steps = record_steps;
     options.sink = &writer;
-    const Window window = default_window(cfg.scenario);
-    const double tolerance = 1e-9 * std::max(1.0, window.t_b);  // the window's own (analysis/metrics.hpp)
-    options.keep_from = window.t_a - tolerance;
-    options.keep_to = window.t_b + tolerance;
+    keep_metrics_window(cfg.scenario, options);
     RunResult run;
     {
       ProgressLine progress("simulate", cfg.scenario.t_final, progress_wanted(quiet));

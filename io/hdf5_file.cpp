@@ -375,7 +375,7 @@ struct ResultsFile::Impl {
   // a run appends to each of its datasets once per chunk, and opening one by its path
   // costs more than writing a chunk of rows (docs/performance.md §8).
   std::unordered_map<std::string, DatasetHandle> appending;
-  // The groups datasets were created in, kept open until commit, and the one access
+  // The groups datasets were written into, kept open until commit, and the one access
   // property list of the appended datasets: a run creates seven datasets in one group,
   // and each look-up by path or new property list costs HDF5 calls of its own
   // (docs/performance.md §13).
@@ -530,8 +530,7 @@ void ResultsFile::write_doubles(const std::string& dataset_path, std::span<const
   if (dims.empty() || dims.size() > 2 || count != values.size())
     throw ResultsFileError(fmt::format("dataset {}: {} values for {} dimensions", impl_->where(dataset_path),
                                        values.size(), dims.size()));
-  const GroupHandle group(check_id(H5Gopen2(impl_->file.get(), parent.c_str(), H5P_DEFAULT), "H5Gopen2", parent_where));
-  write_dataset(group.get(), name, std::vector<hsize_t>(dims.begin(), dims.end()), values.data(), attributes,
+  write_dataset(impl_->parent_group(parent), name, std::vector<hsize_t>(dims.begin(), dims.end()), values.data(), attributes,
                 parent_where, impl_->compression, impl_->attribute_types());
 }
 
@@ -544,14 +543,13 @@ void ResultsFile::write_column(const std::string& dataset_path, const Column& co
   }
   const auto [parent, name] = parent_and_name(dataset_path);
   const std::string where = impl_->where(dataset_path);
-  const GroupHandle group(
-      check_id(H5Gopen2(impl_->file.get(), parent.c_str(), H5P_DEFAULT), "H5Gopen2", impl_->where(parent)));
+  const hid_t group = impl_->parent_group(parent);
   const hsize_t n = std::visit([](const auto& v) { return static_cast<hsize_t>(v.size()); }, column);
   const DataspaceHandle space(check_id(H5Screate_simple(1, &n, nullptr), "H5Screate_simple", where));
   if (const auto* l = std::get_if<std::vector<long>>(&column)) {
     const std::vector<long long> values(l->begin(), l->end());
     const DatasetHandle ds(check_id(
-        H5Dcreate2(group.get(), name.c_str(), H5T_STD_I64LE, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+        H5Dcreate2(group, name.c_str(), H5T_STD_I64LE, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
         "H5Dcreate2", where));
     if (n > 0)
       check_status(H5Dwrite(ds.get(), H5T_NATIVE_LLONG, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), "H5Dwrite",
@@ -564,7 +562,7 @@ void ResultsFile::write_column(const std::string& dataset_path, const Column& co
   for (const std::string& text : strings) pointers.push_back(text.c_str());
   const TypeHandle type = utf8_string_type(where);
   const DatasetHandle ds(check_id(
-      H5Dcreate2(group.get(), name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+      H5Dcreate2(group, name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
       "H5Dcreate2", where));
   if (n > 0)
     check_status(H5Dwrite(ds.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, pointers.data()), "H5Dwrite", where);

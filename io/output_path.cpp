@@ -9,6 +9,7 @@
 #include <cerrno>
 #include <csignal>
 #include <cstring>
+#include <memory>
 #include <system_error>
 
 #include <fmt/format.h>
@@ -134,10 +135,10 @@ int remove_stale_temporaries(const fs::path& final_path) {
   // readdir rather than std::filesystem::directory_iterator: a results folder may hold
   // thousands of files, and the iterator builds a path for every entry, which the
   // prefix test below rejects for nearly all of them (docs/performance.md §11).
-  DIR* const dir = ::opendir(folder.c_str());
+  const std::unique_ptr<DIR, int (*)(DIR*)> dir(::opendir(folder.c_str()), ::closedir);
   if (dir == nullptr) return 0;
   int removed = 0;
-  while (const dirent* entry = ::readdir(dir)) {
+  while (const dirent* entry = ::readdir(dir.get())) {
     const std::string_view name(entry->d_name);
     if (!name.starts_with(prefix)) continue;
     std::string_view rest = name.substr(prefix.size());
@@ -166,7 +167,6 @@ int remove_stale_temporaries(const fs::path& final_path) {
     std::error_code ignored;
     if (fs::remove(folder / name, ignored)) ++removed;
   }
-  ::closedir(dir);
   return removed;
 }
 

@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 #include <limits>
@@ -143,6 +144,13 @@ Attributes program_file_attributes(const LoadedConfig& config, const std::string
   attrs.emplace_back("configuration_source", config.source_text);
   attrs.emplace_back("program", program);
   return attrs;
+}
+
+void keep_metrics_window(const Scenario& scenario, RunOptions& options) {
+  const Window window = default_window(scenario);
+  const double tolerance = 1e-9 * std::max(1.0, window.t_b);  // the window's own (analysis/metrics.hpp)
+  options.keep_from = window.t_a - tolerance;
+  options.keep_to = window.t_b + tolerance;
 }
 
 void write_run(ResultsFile& file, const std::string& name, const Scenario& scenario, const RunResult& run) {

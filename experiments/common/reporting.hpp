@@ -47,6 +47,11 @@ Attributes run_attributes(const Scenario& scenario, const RunResult& run);
 // (`configuration_source`) and the program's name (`program`).
 Attributes program_file_attributes(const LoadedConfig& config, const std::string& program);
 
+// What a streamed run keeps in memory besides what it streams: the samples of the
+// metrics window (analysis/metrics.hpp default_window), widened by the window's own
+// tolerance, for the summary and the run attributes.
+void keep_metrics_window(const Scenario& scenario, RunOptions& options);
+
 // Writes the run into an open results file.
 void write_run(ResultsFile& file, const std::string& name, const Scenario& scenario, const RunResult& run);
 
