@@ -82,6 +82,109 @@ IntegratorOptions tight_options(const std::string& name) {
   return o;
 }
 
+// n coupled channels, all sliding: S_j = x_j, S_dot_j = dx_j = sum_k A_jk sw_k + b_j(t, x)
+// + eps sw_j^2. A is diagonally dominant (-(2 + j) on the diagonal, off-diagonal entries
+// of 0.3 / (1 + |j - k|), their sum below 2), so the equivalent values exist and are
+// unique near zero. With eps = 0 S_dot is affine in sw and the equivalent values are
+// A^-1 (-b), solved here independently of the engine by Gaussian elimination.
+class CoupledChannels final : public SwitchedSystem {
+ public:
+  CoupledChannels(int n, double eps) : n_(n), eps_(eps) {}
+  std::size_t dimension() const override { return static_cast<std::size_t>(n_); }
+  std::size_t surface_count() const override { return static_cast<std::size_t>(n_); }
+  double a(int j, int k) const { return j == k ? -(2.0 + j) : 0.3 / (1.0 + std::abs(j - k)); }
+  double b(int j, double t, std::span<const double> x) const { return 0.5 * std::sin(t + j) + 0.1 * x[j]; }
+  void rhs(double t, std::span<const double> x, std::span<const double> sw, std::span<double> dx) const override {
+    for (int j = 0; j < n_; ++j) {
+      double v = b(j, t, x) + eps_ * sw[j] * sw[j];
+      for (int k = 0; k < n_; ++k) v += a(j, k) * sw[k];
+      dx[j] = v;
+    }
+  }
+  void surfaces(double, std::span<const double> x, std::span<double> S) const override {
+    std::copy_n(x.begin(), n_, S.begin());
+  }
+  void surface_rates(double, std::span<const double>, std::span<const double> dx, std::span<double> Sd) const override {
+    std::copy_n(dx.begin(), n_, Sd.begin());
+  }
+  // The affine case's equivalent values: A sw = -b, by elimination without pivoting (A is
+  // diagonally dominant).
+  std::vector<double> affine_solution(double t, std::span<const double> x) const {
+    std::vector<std::vector<double>> m(n_, std::vector<double>(n_ + 1));
+    for (int j = 0; j < n_; ++j) {
+      for (int k = 0; k < n_; ++k) m[j][k] = a(j, k);
+      m[j][n_] = -b(j, t, x);
+    }
+    for (int p = 0; p < n_; ++p)
+      for (int j = p + 1; j < n_; ++j) {
+        const double f = m[j][p] / m[p][p];
+        for (int k = p; k <= n_; ++k) m[j][k] -= f * m[p][k];
+      }
+    std::vector<double> sw(n_);
+    for (int j = n_ - 1; j >= 0; --j) {
+      double v = m[j][n_];
+      for (int k = j + 1; k < n_; ++k) v -= m[j][k] * sw[k];
+      sw[j] = v / m[j][j];
+    }
+    return sw;
+  }
+
+ private:
+  int n_;
+  double eps_;
+};
+
+// The warm-started solve of docs/event_mode.md §3 along a trajectory, for every count of
+// sliding channels: 1 to 6 take the steps compiled for that count, 7 and 8 the steps for
+// a count known only at run time. Solves come as an rk4 step's do: two at each new time,
+// the second at another state. Affine S_dot: every solve meets the affine solution, and
+// after the full solve that starts the sequence (whose inverse Jacobian is exact) no solve
+// takes more than two evaluations. With a quadratic term (eps) the inverse Jacobian is
+// only Broyden's, and with eps = 0.05 the full solve's unit secants are too poor for its
+// chord to converge unless it is rebuilt (docs/event_mode.md §3, step 4); every solve
+// must still leave |S_dot| at the tolerance, none falling back to a full solve.
+class WarmStartedSolve : public ::testing::TestWithParam<int> {};
+
+TEST_P(WarmStartedSolve, MeetsTheSolutionForEveryChannelCount) {
+  const int n = GetParam();
+  for (const double eps : {0.0, 0.002, 0.05}) {
+    SCOPED_TRACE(eps);
+    const CoupledChannels sys(n, eps);
+    const std::vector<bool> sliding(n, true);
+    EquivalentValueWarmStart warm;
+    std::vector<double> x(n), dx(n), rates(n);
+    int warm_solves = 0;
+    long worst_warm_evals = 0;
+    for (int i = 0; i <= 60; ++i) {
+      const double t = 1e-3 * (i / 2);
+      for (int j = 0; j < n; ++j) x[j] = 1e-3 * std::cos(t * (j + 1)) + (i % 2 == 1 ? 1e-6 * (j + 1) : 0.0);
+      std::vector<double> sw(n, 1.0);
+      long evals = 0;
+      ASSERT_TRUE(solve_equivalent_values(sys, t, x, sliding, sw, 1e-11, evals, dx, &warm)) << "solve " << i;
+      // The f handed back is the one at the returned values.
+      std::vector<double> expected(n);
+      sys.rhs(t, x, sw, expected);
+      for (int j = 0; j < n; ++j) EXPECT_EQ(dx[j], expected[j]) << "solve " << i << ", channel " << j;
+      sys.surface_rates(t, x, dx, rates);
+      for (int j = 0; j < n; ++j) EXPECT_LE(std::abs(rates[j]), 1e-9) << "solve " << i << ", channel " << j;
+      if (eps == 0.0) {
+        const std::vector<double> exact = sys.affine_solution(t, x);
+        for (int j = 0; j < n; ++j) EXPECT_NEAR(sw[j], exact[j], 1e-9) << "solve " << i << ", channel " << j;
+      }
+      if (i > 0) {
+        ++warm_solves;
+        worst_warm_evals = std::max(worst_warm_evals, evals);
+      }
+    }
+    EXPECT_EQ(warm_solves, 60);
+    // A warm start that failed would fall back to the full solve: at least n + 3.
+    EXPECT_LE(worst_warm_evals, eps == 0.0 ? 2 : 4);
+    EXPECT_GE(worst_warm_evals, 1);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Counts, WarmStartedSolve, ::testing::Range(1, 9));
+
 class EveryIntegratorEvents : public ::testing::TestWithParam<std::string> {};
 
 // Reaching time from 1 - t + a (1 - cos t) = 0, then sliding on x = 0 for good

@@ -265,7 +265,12 @@ bool solve_sliding(const SwitchedSystem& sys, double t, std::span<const double> 
       }
       return true;
     }
-    if (now > 0.25 * previous) {
+    // The chord is rebuilt at the current point, with small perturbations, where it
+    // stalls (less than a factor 4 gained) or where its rate of progress would not reach
+    // the target within the iterations left (S_dot curved enough for the secant from the
+    // start to be poor; docs/event_mode.md §3).
+    const int left = 7 - iter;
+    if (now > 0.25 * previous || (left > 0 && now * std::pow(now / previous, left) > target)) {
       build_jacobian(1e-6);
       lu.compute(J);
     }
