@@ -48,7 +48,7 @@ RHS_NAME = "BM_ClosedLoopRhs/reaching_law:{}/actuator:{}"
 # is a ratio to one of them, which the table also gives, since the machine's speed varies
 # with its load and the hand-written loop is measured in the same rounds.
 TARGET_BASIS = {"rhs": 127e-9, "rk45": 5.4e-3, "rk4": 16.3e-3, "cvode_bdf": 34.8e-3}
-REACHING_LAWS = ("nominal", "adaptive", "adaptive_offset", "adaptive_integral")
+REACHING_LAWS = ("nominal", "adaptive", "adaptive_offset", "adaptive_integral", "super_twisting")
 ACTUATORS = ("ideal", "saturated", "dc_motor")
 ENGINE_FILTER = ("^BM_ClosedLoopRhs/|^BM_ClosedLoopRhsAlongRun$|^BM_PaperScenario/|^BM_PaperScenarioOutput/|^BM_PaperSwitching/"
                  "|^BM_CvodeBdfJacobian/stiff_dc_motor")
