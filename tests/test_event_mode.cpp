@@ -153,7 +153,6 @@ TEST_P(WarmStartedSolve, MeetsTheSolutionForEveryChannelCount) {
     const std::vector<bool> sliding(n, true);
     EquivalentValueWarmStart warm;
     std::vector<double> x(n), dx(n), rates(n);
-    int warm_solves = 0;
     long worst_warm_evals = 0;
     for (int i = 0; i <= 60; ++i) {
       const double t = 1e-3 * (i / 2);
@@ -171,15 +170,14 @@ TEST_P(WarmStartedSolve, MeetsTheSolutionForEveryChannelCount) {
         const std::vector<double> exact = sys.affine_solution(t, x);
         for (int j = 0; j < n; ++j) EXPECT_NEAR(sw[j], exact[j], 1e-9) << "solve " << i << ", channel " << j;
       }
-      if (i > 0) {
-        ++warm_solves;
-        worst_warm_evals = std::max(worst_warm_evals, evals);
-      }
+      if (i > 0) worst_warm_evals = std::max(worst_warm_evals, evals);
     }
-    EXPECT_EQ(warm_solves, 60);
-    // A warm start that failed would fall back to the full solve: at least n + 3.
+    // A warm start that failed would have cost its first evaluation, a step and the full
+    // solve after it (1 + n unit secants + a chord step): at least n + 4.
     EXPECT_LE(worst_warm_evals, eps == 0.0 ? 2 : 4);
-    EXPECT_GE(worst_warm_evals, 1);
+    // The last solves were warm-started ones that met the test: a full solve would have
+    // cleared the history of solution times.
+    EXPECT_EQ(warm.earlier_count, 2);
   }
 }
 
