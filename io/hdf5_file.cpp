@@ -381,7 +381,8 @@ struct ResultsFile::Impl {
   // (docs/performance.md §13).
   std::unordered_map<std::string, GroupHandle> parents;
   PropListHandle append_access_list;
-  // What every attribute is written with (write_attributes), made at the first.
+  // What every attribute is written with (write_attributes), made at the first; the
+  // string type is also that of the file's string datasets and of their rows.
   TypeHandle string_type;
   DataspaceHandle scalar_space;
 
@@ -393,6 +394,7 @@ struct ResultsFile::Impl {
     }
     return {string_type.get(), scalar_space.get()};
   }
+  hid_t utf8_type() { return attribute_types().string_type; }
 
   ~Impl() {
     appending.clear();  // first: HDF5 keeps a file open while any of its objects is open
@@ -560,12 +562,12 @@ void ResultsFile::write_column(const std::string& dataset_path, const Column& co
   const auto& strings = std::get<std::vector<std::string>>(column);
   std::vector<const char*> pointers;
   for (const std::string& text : strings) pointers.push_back(text.c_str());
-  const TypeHandle type = utf8_string_type(where);
+  const hid_t type = impl_->utf8_type();
   const DatasetHandle ds(check_id(
-      H5Dcreate2(group, name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+      H5Dcreate2(group, name.c_str(), type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
       "H5Dcreate2", where));
   if (n > 0)
-    check_status(H5Dwrite(ds.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, pointers.data()), "H5Dwrite", where);
+    check_status(H5Dwrite(ds.get(), type, H5S_ALL, H5S_ALL, H5P_DEFAULT, pointers.data()), "H5Dwrite", where);
   write_attributes(ds.get(), attributes, where, impl_->attribute_types(), true);
 }
 
@@ -588,13 +590,9 @@ void ResultsFile::create_appendable(const std::string& dataset_path, ElementType
   // (append_rows; docs/performance.md §5). Rows past the extent are never read.
   if (type != ElementType::kString && (impl_->compression <= 0 || !deflate_available()))
     check_status(H5Pset_fill_time(dcpl.get(), H5D_FILL_TIME_NEVER), "H5Pset_fill_time", where);
-  TypeHandle string_type;
   hid_t file_type = H5T_IEEE_F64LE;
   if (type == ElementType::kInteger) file_type = H5T_STD_I64LE;
-  if (type == ElementType::kString) {
-    string_type = utf8_string_type(where);
-    file_type = string_type.get();
-  }
+  if (type == ElementType::kString) file_type = impl_->utf8_type();
   DatasetHandle dataset(check_id(
       H5Dcreate2(group, name.c_str(), file_type, space.get(), H5P_DEFAULT, dcpl.get(), impl_->append_access(where)),
       "H5Dcreate2", where));
@@ -651,8 +649,7 @@ void ResultsFile::append(const std::string& dataset_path, const std::vector<std:
   std::vector<const char*> pointers;
   pointers.reserve(values.size());
   for (const std::string& text : values) pointers.push_back(text.c_str());
-  const TypeHandle type = utf8_string_type(where);
-  append_rows(impl_->appendable(dataset_path, where), where, type.get(), pointers.data(), pointers.size());
+  append_rows(impl_->appendable(dataset_path, where), where, impl_->utf8_type(), pointers.data(), pointers.size());
 }
 
 void ResultsFile::flush() {
