@@ -171,11 +171,13 @@ bool solve_sliding(const SwitchedSystem& sys, double t, std::span<const double> 
       if (!out.empty()) std::copy(dx.begin(), dx.end(), out.begin());
     }
   } report{dx, dxdt_out};
-  auto residual = [&](Vec& r) {
+  // r = S_dot of the sliding channels at the current sw, into n values at r.
+  const auto residual_into = [&](double* r) {
     rates_at(*point, sw, dx, rates);
     ++evals;
     for (int k = 0; k < n; ++k) r[k] = rates[idx[k]];
   };
+  auto residual = [&](Vec& r) { residual_into(r.data()); };
   Vec r(n), rk(n);
   Mat J(n, n);
   using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
@@ -211,11 +213,7 @@ bool solve_sliding(const SwitchedSystem& sys, double t, std::span<const double> 
     // The steps for the usual channel counts with n a constant: the loops over the
     // channels unrolled, the same operations in the same order (docs/event_mode.md §9).
     const auto steps = [&](auto size) {
-      return warm_steps(size, t, idx, sw, tol, *warm, [&](double* r) {
-        rates_at(*point, sw, dx, rates);
-        ++evals;
-        for (int k = 0; k < n; ++k) r[k] = rates[idx[k]];
-      });
+      return warm_steps(size, t, idx, sw, tol, *warm, residual_into);
     };
     bool converged;
     switch (n) {
