@@ -4,7 +4,6 @@ judgements of the issue's limits. A synthetic file of three rounds, whose per-ro
 ratios differ from the ratios of the medians, is checked against figures worked out
 here by hand; the rows of RHS times cover every reaching law the engine has."""
 import json
-import re
 import subprocess
 import sys
 
@@ -19,7 +18,8 @@ ACTUATORS = ("ideal", "saturated", "dc_motor")
 def reaching_laws():
     """The engine's reaching laws, in its order (that of the benchmark's index)."""
     info = next(k for k in quadsim.list_keys() if k.name == "controller.reaching_law")
-    return re.search(r"one of ([^,]+(?:, [^,]+)*), default", repr(info)).group(1).split(", ")
+    assert info.type.startswith("one of "), info.type
+    return info.type[len("one of "):].split(", ")
 
 
 def rounds(*cpu, wall_extra=0.0):
