@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Installs the Debian 12 packages quadsim needs, only those that are missing (clang and
-# libclang-rt-14-dev build the libFuzzer targets, scripts/fuzz.sh).
+# Installs the Debian 12 packages quadsim needs, only those that are missing (clang,
+# libclang-rt-14-dev and libomp-dev build the libFuzzer targets of scripts/fuzz.sh: Debian's
+# SUNDIALS package configuration asks for OpenMP, which for clang is libomp-dev).
 # Safe to run repeatedly; needs root (or sudo) the first time.
 set -euo pipefail
 
@@ -12,7 +13,7 @@ packages=(
   libopenmpi-dev openmpi-bin
   python3 python3-matplotlib python3-h5py python3-scipy python3-numpy
   python3-dev pybind11-dev python3-pytest python3-pandas
-  clang libclang-rt-14-dev
+  clang libclang-rt-14-dev libomp-dev
 )
 
 missing=()

@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cerrno>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -511,9 +512,18 @@ TEST_F(Hardening, HelpShowsNoFlagDefaults) {
 TEST_F(Hardening, ProgressOnATerminalOnly) {
   const std::string bin = std::string(QUADSIM_BIN_DIR) + "/simulate";
   const std::string out_arg = out().string();
+  // Where no pseudo-terminal can be opened (no devpts mounted, as in a bare chroot),
+  // there is no terminal to test on: skip with the reason rather than fail.
+  int probe_master = -1;
+  int probe_slave = -1;
+  if (::openpty(&probe_master, &probe_slave, nullptr, nullptr, nullptr) != 0) {
+    GTEST_SKIP() << "no pseudo-terminal can be opened here (openpty: " << std::strerror(errno) << ")";
+  }
+  ::close(probe_master);
+  ::close(probe_slave);
   int master = -1;
   const pid_t pid = ::forkpty(&master, nullptr, nullptr, nullptr);
-  ASSERT_GE(pid, 0);
+  ASSERT_GE(pid, 0) << std::strerror(errno);
   if (pid == 0) {
     ::execl(bin.c_str(), bin.c_str(), "--set", "scenario.t_final=4000", "--out", out_arg.c_str(), nullptr);
     ::_exit(127);
