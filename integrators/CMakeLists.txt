@@ -1,5 +1,5 @@
 # Time integrators for any OdeSystem: nothing of ours below them.
-quadsim_library(integrators integrator.cpp registry.cpp cvode_integrator.cpp rk45_integrator.cpp
+quadsim_library(integrators integrator.cpp session.cpp registry.cpp cvode_integrator.cpp rk45_integrator.cpp
   rk4_integrator.cpp root_location.cpp cvode_kernels.cpp)
 set(sundials_static)
 if(TARGET SUNDIALS::cvode_static AND TARGET SUNDIALS::nvecserial_static AND TARGET SUNDIALS::sunmatrixdense_static

@@ -20,6 +20,7 @@
 #include <sunnonlinsol/sunnonlinsol_newton.h>
 
 #include "integrators/cvode_kernels.hpp"
+#include "integrators/session.hpp"
 
 namespace quadsim {
 namespace {
@@ -264,6 +265,195 @@ class CvodeRun {
   CvodeMemoryPtr cvode_mem_;
 };
 
+// The stepping session: one CVODE instance, re-initialised (CVodeReInit) at every reset.
+class CvodeSession final : public IntegratorSession {
+ public:
+  CvodeSession(CvodeIntegrator::Method method, const OdeSystem& system, const IntegratorOptions& options, double t0,
+               std::span<const double> x0);
+
+ private:
+  Advance::Outcome do_advance(double t_boundary) override;
+  void do_reset(double t, std::span<const double> x) override;
+  IntegratorStats do_stats() const override;
+
+  // x(s) on the last step, from CVODE's Nordsieck history (CVodeGetDky).
+  struct Interpolant {
+    CvodeSession* session;
+    void operator()(double s, std::span<double> out) const {
+      CvodeSession& c = *session;
+      c.run_.check(CVodeGetDky(c.run_.mem(), s, 0, c.y_sample_), "CVodeGetDky");
+      const double* v = N_VGetArrayPointer(c.y_sample_);
+      std::copy(v, v + c.n_, out.begin());
+    }
+  };
+
+  bool bdf_;
+  std::size_t n_;
+  CallbackData data_;
+  CvodeRun run_;
+  N_Vector y_ = nullptr;
+  N_Vector y_sample_ = nullptr;
+  bool with_roots_;
+  double tout_ = 0.0;          // the tout of every CV_ONE_STEP call since the last (re)init
+  bool first_call_ = true;     // no CVode call since the last (re)init
+  double tstop_ = std::numeric_limits<double>::quiet_NaN();
+  double t_previous_ = 0.0;    // s: where the last step (or its part) ended
+  // A root was returned inside a step that ends at t_step_end_ (the next call returns its rest).
+  bool after_root_ = false;
+  double t_step_end_ = 0.0;
+  IntegratorStats before_reset_;  // of the segments before the last reset
+  Interpolant interpolant_{this};
+};
+
+CvodeSession::CvodeSession(CvodeIntegrator::Method method, const OdeSystem& system, const IntegratorOptions& opts,
+                           double t0, std::span<const double> x0)
+    : IntegratorSession(method == CvodeIntegrator::Method::kBdf ? "cvode_bdf" : "cvode_adams", system, opts, t0, x0),
+      bdf_(method == CvodeIntegrator::Method::kBdf),
+      n_(x0.size()),
+      data_{name(), system, n_, {}, nullptr, {}},
+      run_(name(), data_),
+      with_roots_(system.root_count() > 0),
+      t_previous_(t0) {
+  const std::size_t root_count = system.root_count();
+  std::vector<int> directions = system.root_directions();
+  if (directions.size() != root_count) {
+    throw std::invalid_argument("OdeSystem::root_directions() has " +
+                                std::to_string(directions.size()) + " entries, root_count() is " +
+                                std::to_string(root_count));
+  }
+  y_ = run_.make_vector(x0);
+  y_sample_ = run_.make_vector(x0);
+  run_.create(bdf_ ? CV_BDF : CV_ADAMS);
+  void* mem = run_.mem();
+  run_.check(CVodeInit(mem, rhs_trampoline, t0, y_), "CVodeInit");
+  run_.check(CVodeSetUserData(mem, &data_), "CVodeSetUserData");
+  if (opts.atol_vector.empty()) {
+    run_.check(CVodeSStolerances(mem, opts.rtol, opts.atol), "CVodeSStolerances");
+  } else {
+    N_Vector atol = run_.make_vector(opts.atol_vector);  // CVODE keeps a copy
+    run_.check(CVodeSVtolerances(mem, opts.rtol, atol), "CVodeSVtolerances");
+  }
+  if (bdf_) {
+    run_.attach_dense_newton(y_, system.has_jacobian());
+  } else {
+    run_.attach_fixed_point(y_);
+  }
+  // The step budget is the session's (StepLimits), checked before every CV_ONE_STEP call.
+  run_.check(CVodeSetMaxNumSteps(mem, std::numeric_limits<long>::max()), "CVodeSetMaxNumSteps");
+  if (opts.h_initial > 0.0) run_.check(CVodeSetInitStep(mem, opts.h_initial), "CVodeSetInitStep");
+  if (opts.h_max > 0.0) run_.check(CVodeSetMaxStep(mem, opts.h_max), "CVodeSetMaxStep");
+  if (root_count > 0) {
+    run_.check(CVodeRootInit(mem, static_cast<int>(root_count), root_trampoline), "CVodeRootInit");
+    run_.check(CVodeSetRootDirection(mem, directions.data()), "CVodeSetRootDirection");
+    run_.check(CVodeSetNoInactiveRootWarn(mem), "CVodeSetNoInactiveRootWarn");
+  }
+}
+
+IntegratorStats CvodeSession::do_stats() const {
+  IntegratorStats stats = before_reset_;
+  if (!first_call_) {
+    // After a failure a failing getter must not replace the error being reported: the
+    // getters fail only without cvode_mem or a linear solver, and leave their counter at 0.
+    IntegratorStats current = run_.statistics(bdf_, with_roots_, /*strict=*/false);
+    current.events = 0;
+    stats += current;
+  }
+  return stats;
+}
+
+void CvodeSession::do_reset(double t, std::span<const double> x) {
+  // CVodeReInit sets CVODE's counters to 0, and the linear solver's at the first step
+  // after it: the statistics so far are kept here (and only if a step was tried since
+  // the last (re)init, before which the linear solver's counters are still the old ones).
+  const long events = before_reset_.events;
+  before_reset_ = do_stats();
+  before_reset_.events = events;
+  std::copy(x.begin(), x.end(), N_VGetArrayPointer(y_));
+  run_.check(CVodeReInit(run_.mem(), t, y_), "CVodeReInit");
+  first_call_ = true;
+  tstop_ = std::numeric_limits<double>::quiet_NaN();  // set again by the next advance
+  t_previous_ = t;
+  after_root_ = false;
+  data_.exception = nullptr;
+  data_.last_message.clear();
+  data_.non_finite_rhs_t = std::numeric_limits<double>::quiet_NaN();
+}
+
+Advance::Outcome CvodeSession::do_advance(double t_end) {
+  const IntegratorOptions& opts = options();
+  void* mem = run_.mem();
+  const StepInterpolant x_of_t(interpolant_);
+  const std::span<const double> x = view(y_, n_);
+  if (after_root_) {
+    // The step that held the root: a root at its very end is the step's end; otherwise
+    // the next call returns its rest.
+    after_root_ = false;
+    if (t_step_end_ == t_previous_) report({t_previous_, t_previous_, x, true, &x_of_t});
+  }
+  if (t_previous_ >= t_end) {
+    stand_at(t_previous_, x);
+    return Advance::Outcome::kReached;
+  }
+  if (!(tstop_ == t_end)) {
+    run_.check(CVodeSetStopTime(mem, t_end), "CVodeSetStopTime");
+    tstop_ = t_end;
+  }
+  if (first_call_) {
+    // In CV_ONE_STEP mode CVODE reads tout on the first call only, as the scale of its
+    // initial-step estimate (cvHin bounds h0 by |tout - t0| / 10 and from below by
+    // 100 uround |tout|); a CV_NORMAL loop would pass its first output time there.
+    tout_ = opts.initial_time_scale > 0.0 ? std::min(t() + opts.initial_time_scale, t_end) : t_end;
+  }
+  for (;;) {
+    long steps_now = 0;
+    if (!first_call_) run_.check(CVodeGetNumSteps(mem, &steps_now), "CVodeGetNumSteps");
+    if (limits().max_steps() > 0 || limits().deadline()) {
+      double t_reached = t_previous_;
+      if (!first_call_) CVodeGetCurrentTime(mem, &t_reached);
+      check_limits(before_reset_.steps + steps_now, t_reached, t_end);
+    }
+    realtype t_ret = t_previous_;
+    const int flag = CVode(mem, tout_, y_, &t_ret, CV_ONE_STEP);
+    first_call_ = false;
+    // CVODE may recover from a failed callback by cutting the step; a thrown exception
+    // is final all the same.
+    if (data_.exception) std::rethrow_exception(data_.exception);
+    run_.check(flag, "CVode");
+    if (flag == CV_SUCCESS && !(t_ret > t_previous_)) {
+      // Cutting the step to round-off did not get past a non-finite derivative.
+      if (!std::isnan(data_.non_finite_rhs_t))
+        throw non_finite(name(), "right-hand side", data_.non_finite_rhs_t, t_ret,
+                         " (CVODE cut its step to round-off without getting past it)");
+      // The step no longer changes t (CVODE warns "t + h = t" and carries on).
+      std::ostringstream message;
+      message.precision(17);
+      message << name() << ": STEP_SIZE_UNDERFLOW: no progress at t = " << t_ret;
+      if (!data_.last_message.empty()) message << " (" << data_.last_message << ")";
+      throw IntegrationError(RunStatus::Code::kStepUnderflow, message.str(), t_ret, "STEP_SIZE_UNDERFLOW");
+    }
+    data_.non_finite_rhs_t = std::numeric_limits<double>::quiet_NaN();  // recovered, if it happened
+    if (!std::all_of(x.begin(), x.end(), [](double v) { return std::isfinite(v); }))
+      throw non_finite(name(), "state", t_ret, t_ret);
+
+    const double t_start = t_previous_;
+    t_previous_ = t_ret;
+    if (flag == CV_ROOT_RETURN) {
+      run_.check(CVodeGetRootInfo(mem, roots_found().data()), "CVodeGetRootInfo");
+      ++before_reset_.events;
+      run_.check(CVodeGetCurrentTime(mem, &t_step_end_), "CVodeGetCurrentTime");
+      after_root_ = true;
+      report({t_start, t_ret, x, false, &x_of_t});
+      stand_at(t_ret, x);
+      return Advance::Outcome::kRoot;
+    }
+    report({t_start, t_ret, x, true, &x_of_t});
+    if (flag == CV_TSTOP_RETURN || t_ret >= t_end) {
+      stand_at(t_ret, x);
+      return Advance::Outcome::kReached;
+    }
+  }
+}
+
 }  // namespace
 
 CvodeIntegrator::CvodeIntegrator(Method method, const IntegratorOptions& options)
@@ -273,149 +463,9 @@ std::string_view CvodeIntegrator::name() const {
   return method_ == Method::kBdf ? "cvode_bdf" : "cvode_adams";
 }
 
-void CvodeIntegrator::do_integrate(const OdeSystem& system, double t0, std::span<const double> x0, double t_end,
-                       std::span<const double> output_times, IntegrationResult& result) const {
-  const IntegratorOptions& opts = options();
-  const std::size_t n = x0.size();
-  const std::size_t root_count = system.root_count();
-  std::vector<int> directions = system.root_directions();
-  if (directions.size() != root_count) {
-    throw std::invalid_argument("OdeSystem::root_directions() has " +
-                                std::to_string(directions.size()) + " entries, root_count() is " +
-                                std::to_string(root_count));
-  }
-
-  CallbackData data{name(), system, n, {}, nullptr, {}};
-  CvodeRun run(name(), data);
-  N_Vector y = run.make_vector(x0);
-  N_Vector y_sample = run.make_vector(x0);
-
-  run.create(method_ == Method::kBdf ? CV_BDF : CV_ADAMS);
-  void* mem = run.mem();
-  run.check(CVodeInit(mem, rhs_trampoline, t0, y), "CVodeInit");
-  run.check(CVodeSetUserData(mem, &data), "CVodeSetUserData");
-  if (opts.atol_vector.empty()) {
-    run.check(CVodeSStolerances(mem, opts.rtol, opts.atol), "CVodeSStolerances");
-  } else {
-    N_Vector atol = run.make_vector(opts.atol_vector);  // CVODE keeps a copy
-    run.check(CVodeSVtolerances(mem, opts.rtol, atol), "CVodeSVtolerances");
-  }
-  if (method_ == Method::kBdf) {
-    run.attach_dense_newton(y, system.has_jacobian());
-  } else {
-    run.attach_fixed_point(y);
-  }
-  // The step budget is enforced below, one CV_ONE_STEP call per step.
-  run.check(CVodeSetMaxNumSteps(mem, std::numeric_limits<long>::max()), "CVodeSetMaxNumSteps");
-  run.check(CVodeSetStopTime(mem, t_end), "CVodeSetStopTime");
-  if (opts.h_initial > 0.0) run.check(CVodeSetInitStep(mem, opts.h_initial), "CVodeSetInitStep");
-  if (opts.h_max > 0.0) run.check(CVodeSetMaxStep(mem, opts.h_max), "CVodeSetMaxStep");
-  if (root_count > 0) {
-    run.check(CVodeRootInit(mem, static_cast<int>(root_count), root_trampoline), "CVodeRootInit");
-    run.check(CVodeSetRootDirection(mem, directions.data()), "CVodeSetRootDirection");
-    run.check(CVodeSetNoInactiveRootWarn(mem), "CVodeSetNoInactiveRootWarn");
-  }
-
-  result.output.dim = n;
-  result.steps.dim = n;
-  result.roots_found.assign(root_count, 0);
-  std::size_t next_output = 0;
-  while (next_output < output_times.size() && output_times[next_output] <= t0) {
-    result.output.push(output_times[next_output++], x0);
-  }
-  if (opts.record_steps) result.steps.push(t0, x0);
-
-  // In CV_ONE_STEP mode CVODE reads tout on the first call only, as the scale of its
-  // initial-step estimate (cvHin bounds h0 by |tout - t0| / 10 and from below by
-  // 100 uround |tout|); a CV_NORMAL loop would pass its first output time there.
-  const double tout = opts.initial_time_scale > 0.0 ? std::min(t0 + opts.initial_time_scale, t_end)
-                                                    : t_end;
-
-  const bool bdf = method_ == Method::kBdf;
-  try {
-    long steps = 0;
-    double t_previous = t0;
-    for (;;) {
-      if (steps >= opts.max_steps || opts.deadline) {
-        double t_reached = t0;
-        CVodeGetCurrentTime(mem, &t_reached);
-        check_deadline(opts, name(), steps, t_reached, t_end);
-        if (steps >= opts.max_steps) throw step_budget_exceeded(name(), steps, opts.max_steps, t_reached, t_end);
-      }
-      realtype t_ret = t0;
-      const int flag = CVode(mem, tout, y, &t_ret, CV_ONE_STEP);
-      // CVODE may recover from a failed callback by cutting the step; a thrown exception
-      // is final all the same.
-      if (data.exception) std::rethrow_exception(data.exception);
-      run.check(flag, "CVode");
-      run.check(CVodeGetNumSteps(mem, &steps), "CVodeGetNumSteps");
-      if (flag == CV_SUCCESS && !(t_ret > t_previous)) {
-        // Cutting the step to round-off did not get past a non-finite derivative.
-        if (!std::isnan(data.non_finite_rhs_t))
-          throw non_finite(name(), "right-hand side", data.non_finite_rhs_t, t_ret,
-                           " (CVODE cut its step to round-off without getting past it)");
-        // The step no longer changes t (CVODE warns "t + h = t" and carries on).
-        std::ostringstream message;
-        message.precision(17);
-        message << name() << ": STEP_SIZE_UNDERFLOW: no progress at t = " << t_ret;
-        if (!data.last_message.empty()) message << " (" << data.last_message << ")";
-        throw IntegrationError(RunStatus::Code::kStepUnderflow, message.str(), t_ret, "STEP_SIZE_UNDERFLOW");
-      }
-      t_previous = t_ret;
-      data.non_finite_rhs_t = std::numeric_limits<double>::quiet_NaN();  // recovered, if it happened
-
-      const std::span<const double> x = view(y, n);
-      if (!std::all_of(x.begin(), x.end(), [](double v) { return std::isfinite(v); }))
-        throw non_finite(name(), "state", t_ret, t_ret);
-      // Outputs inside the last step, from CVODE's Nordsieck interpolant.
-      while (next_output < output_times.size() && output_times[next_output] <= t_ret) {
-        const double t_out = output_times[next_output++];
-        if (t_out == t_ret) {
-          result.output.push(t_out, x);
-        } else {
-          run.check(CVodeGetDky(mem, t_out, 0, y_sample), "CVodeGetDky");
-          result.output.push(t_out, view(y_sample, n));
-        }
-      }
-
-      const bool at_end = flag == CV_TSTOP_RETURN || t_ret >= t_end;
-      if (flag == CV_ROOT_RETURN) {
-        RootEvent event{t_ret, std::vector<int>(root_count, 0)};
-        run.check(CVodeGetRootInfo(mem, event.roots_found.data()), "CVodeGetRootInfo");
-        result.root_events.push_back(std::move(event));
-        if (opts.stop_at_roots) {
-          if (opts.record_steps) result.steps.push(t_ret, x);  // the stop state
-          result.roots_found = result.root_events.back().roots_found;
-          result.stop = StopReason::kRoot;
-          result.t_stop = t_ret;
-          result.x_stop.assign(x.begin(), x.end());
-          break;
-        }
-        // The next CVode call returns the rest of the same step (CVODE goes on from its
-        // own history, as cvRoberts_dns does after CV_ROOT_RETURN); a root at the very
-        // end of the step is the step's end.
-        double t_step_end = t_ret;
-        run.check(CVodeGetCurrentTime(mem, &t_step_end), "CVodeGetCurrentTime");
-        if (opts.record_steps && t_step_end == t_ret) result.steps.push(t_ret, x);
-        if (!at_end) continue;
-      } else {
-        if (opts.record_steps) result.steps.push(t_ret, x);
-        if (!at_end) continue;
-      }
-      result.stop = StopReason::kReachedEnd;
-      result.t_stop = t_ret;
-      result.x_stop.assign(x.begin(), x.end());
-      break;
-    }
-  } catch (IntegrationError& error) {
-    // Whatever failed (a flag, a callback, the budget), the run so far goes with it.
-    IntegratorStats stats = run.statistics(bdf, root_count > 0, /*strict=*/false);
-    stats.events = static_cast<long>(result.root_events.size());
-    error.set_partial(std::move(result.output), std::move(result.steps), stats);
-    throw;
-  }
-  result.stats = run.statistics(bdf, root_count > 0, /*strict=*/true);
-  result.stats.events = static_cast<long>(result.root_events.size());
+std::unique_ptr<IntegratorSession> CvodeIntegrator::make_session(const OdeSystem& system, double t0,
+                                                                 std::span<const double> x0) const {
+  return std::make_unique<CvodeSession>(method_, system, options(), t0, x0);
 }
 
 }  // namespace quadsim

@@ -3,7 +3,8 @@
 //   cvode_bdf   variable-order (1-5) BDF, Newton iteration, dense direct linear solver,
 //               analytic Jacobian when the system has one, else CVODE's difference quotient;
 //   cvode_adams variable-order (1-12) Adams-Moulton, fixed-point (functional) iteration.
-// Each integrate() call builds a fresh CVODE instance: the Integrator keeps no state.
+// The Integrator keeps no state: each session (start(), integrate()) builds its own CVODE
+// instance, which reset() re-initialises (CVodeReInit) instead of building it again.
 
 #include <string_view>
 
@@ -21,8 +22,8 @@ class CvodeIntegrator final : public Integrator {
   Method method() const { return method_; }
 
  private:
-  void do_integrate(const OdeSystem& system, double t0, std::span<const double> x0, double t_end,
-                    std::span<const double> output_times, IntegrationResult& result) const override;
+  std::unique_ptr<IntegratorSession> make_session(const OdeSystem& system, double t0,
+                                                  std::span<const double> x0) const override;
   Method method_;
 };
 

@@ -1,4 +1,5 @@
 #include "integrators/integrator.hpp"
+#include "integrators/session.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -35,6 +36,26 @@ void require_non_negative(std::string_view option, double value) {
 }
 
 }  // namespace
+
+static void check_start(const std::string& who, const OdeSystem& system, const IntegratorOptions& options, double t0,
+                 std::span<const double> x0) {
+  if (x0.size() != system.dimension()) {
+    throw std::invalid_argument(who + "x0 has size " + std::to_string(x0.size()) +
+                                ", the system has dimension " +
+                                std::to_string(system.dimension()));
+  }
+  if (!std::all_of(x0.begin(), x0.end(), [](double v) { return std::isfinite(v); })) {
+    throw std::invalid_argument(who + "x0 has a non-finite component");
+  }
+  const std::size_t atol_size = options.atol_vector.size();
+  if (atol_size != 0 && atol_size != system.dimension()) {
+    throw std::invalid_argument(who + "IntegratorOptions.atol_vector has " +
+                                std::to_string(atol_size) + " entries, the system has dimension " +
+                                std::to_string(system.dimension()) +
+                                ": expected one per component (or none: scalar atol)");
+  }
+  if (!std::isfinite(t0)) throw std::invalid_argument(who + "t0 = " + format_double(t0) + ": expected a finite time");
+}
 
 IntegratorStats& IntegratorStats::operator+=(const IntegratorStats& other) {
   steps += other.steps;
@@ -91,26 +112,65 @@ Integrator::Integrator(const IntegratorOptions& options) : options_(options) {
   }
 }
 
+std::unique_ptr<IntegratorSession> Integrator::start(const OdeSystem& system, double t0,
+                                                     std::span<const double> x0) const {
+  const std::string who = std::string(name()) + "::start: ";
+  check_start(who, system, options_, t0, x0);
+  const auto begin = std::chrono::steady_clock::now();
+  std::unique_ptr<IntegratorSession> session = make_session(system, t0, x0);
+  session->set_limits(StepLimits(options_.max_steps, options_.deadline));
+  session->add_wall_time(std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count());
+  return session;
+}
+
+namespace {
+
+// Integrator::integrate's observer: the output times sampled on each step's interpolant,
+// the accepted steps recorded (and the stop state at a root the integration ends at).
+class OneCallRecorder final : public StepObserver {
+ public:
+  OneCallRecorder(std::span<const double> output_times, bool record_steps, IntegrationResult& result)
+      : output_times_(output_times), record_steps_(record_steps), result_(result) {}
+
+  // The output times <= t0 at the start state, and t0 as the first recorded step.
+  void start(double t0, std::span<const double> x0) {
+    while (next_ < output_times_.size() && output_times_[next_] <= t0) result_.output.push(output_times_[next_++], x0);
+    if (record_steps_) result_.steps.push(t0, x0);
+  }
+  void on_step(const StepView& step) override {
+    while (next_ < output_times_.size() && output_times_[next_] <= step.t) {
+      const double t_out = output_times_[next_++];
+      if (t_out == step.t) {
+        result_.output.push(t_out, step.x);
+      } else {
+        sample_.resize(step.x.size());
+        (*step.x_at)(t_out, sample_);
+        result_.output.push(t_out, sample_);
+      }
+    }
+    if (record_steps_ && step.step_end) result_.steps.push(step.t, step.x);
+  }
+  // The integration ends at a root inside a step: the stop state is its last recorded step.
+  void stop_at(double t, std::span<const double> x) {
+    if (record_steps_) result_.steps.push(t, x);
+  }
+
+ private:
+  std::span<const double> output_times_;
+  bool record_steps_;
+  IntegrationResult& result_;
+  std::size_t next_ = 0;
+  std::vector<double> sample_;
+};
+
+}  // namespace
+
 IntegrationResult Integrator::integrate(const OdeSystem& system, double t0,
                                         std::span<const double> x0, double t_end,
                                         std::span<const double> output_times,
                                         const IntegrationObservers& observers) const {
   const std::string who = std::string(name()) + "::integrate: ";
-  if (x0.size() != system.dimension()) {
-    throw std::invalid_argument(who + "x0 has size " + std::to_string(x0.size()) +
-                                ", the system has dimension " +
-                                std::to_string(system.dimension()));
-  }
-  if (!std::all_of(x0.begin(), x0.end(), [](double v) { return std::isfinite(v); })) {
-    throw std::invalid_argument(who + "x0 has a non-finite component");
-  }
-  const std::size_t atol_size = options_.atol_vector.size();
-  if (atol_size != 0 && atol_size != system.dimension()) {
-    throw std::invalid_argument(who + "IntegratorOptions.atol_vector has " +
-                                std::to_string(atol_size) + " entries, the system has dimension " +
-                                std::to_string(system.dimension()) +
-                                ": expected one per component (or none: scalar atol)");
-  }
+  check_start(who, system, options_, t0, x0);
   if (!(std::isfinite(t0) && std::isfinite(t_end) && t_end > t0)) {
     throw std::invalid_argument(who + "t0 = " + format_double(t0) + ", t_end = " +
                                 format_double(t_end) + ": expected finite t_end > t0");
@@ -130,21 +190,53 @@ IntegrationResult Integrator::integrate(const OdeSystem& system, double t0,
     }
   }
 
-  const auto start = std::chrono::steady_clock::now();
-  const auto seconds_since_start = [start] {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const auto begin = std::chrono::steady_clock::now();
+  const auto seconds_since_start = [begin] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
   };
-  try {
-    IntegrationResult result;
-    result.output.observer = observers.output;
-    result.steps.observer = observers.step;
-    do_integrate(system, t0, x0, t_end, output_times, result);
-    result.stats.wall_time_s = seconds_since_start();
-    return result;
-  } catch (IntegrationError& error) {
-    error.set_wall_time(seconds_since_start());
-    throw;
+  IntegrationResult result;
+  result.output.observer = observers.output;
+  result.steps.observer = observers.step;
+  result.output.dim = result.steps.dim = x0.size();
+  result.roots_found.assign(system.root_count(), 0);
+  OneCallRecorder recorder(output_times, options_.record_steps, result);
+  // Sampled after the session has evaluated the system at the start, as a system that
+  // remembers its last point (engine/switched/moded_system.hpp) expects.
+  std::unique_ptr<IntegratorSession> session = start(system, t0, x0);
+  recorder.start(t0, x0);
+  session->set_observer(&recorder);
+  for (;;) {
+    const Advance advance = session->advance_to(t_end);
+    if (advance.outcome == Advance::Outcome::kFailed) {
+      IntegratorStats stats = session->stats();
+      stats.events = static_cast<long>(result.root_events.size());
+      stats.wall_time_s = seconds_since_start();
+      if (advance.status.code == RunStatus::Code::kMaxSteps) {
+        StepBudgetExceeded error(advance.status.message, advance.status.t_reached);
+        error.set_partial(std::move(result.output), std::move(result.steps), stats);
+        throw error;
+      }
+      IntegrationError error(advance.status.code, advance.status.message, advance.status.t_reached, advance.flag);
+      error.set_partial(std::move(result.output), std::move(result.steps), stats);
+      throw error;
+    }
+    if (advance.outcome == Advance::Outcome::kRoot) {
+      result.root_events.push_back({advance.t, std::vector<int>(advance.roots_found.begin(), advance.roots_found.end())});
+      if (!options_.stop_at_roots) continue;
+      recorder.stop_at(advance.t, advance.x);
+      result.roots_found = result.root_events.back().roots_found;
+      result.stop = StopReason::kRoot;
+    } else {
+      result.stop = StopReason::kReachedEnd;
+    }
+    result.t_stop = advance.t;
+    result.x_stop.assign(advance.x.begin(), advance.x.end());
+    break;
   }
+  result.stats = session->stats();
+  result.stats.events = static_cast<long>(result.root_events.size());
+  result.stats.wall_time_s = seconds_since_start();
+  return result;
 }
 
 StepBudgetExceeded step_budget_exceeded(std::string_view who, long steps, long budget, double t_reached,
@@ -163,11 +255,6 @@ IntegrationError time_budget_exceeded(std::string_view who, long steps, double t
   message << who << ": TIME_BUDGET: wall-time budget exhausted at t = " << t_reached << " < t_end = " << t_end
           << " after " << steps << " accepted steps" << context;
   return IntegrationError(RunStatus::Code::kTimeBudget, message.str(), t_reached, "TIME_BUDGET");
-}
-
-void check_deadline(const IntegratorOptions& options, std::string_view who, long steps, double t, double t_end) {
-  if (options.deadline && std::chrono::steady_clock::now() > *options.deadline)
-    throw time_budget_exceeded(who, steps, t, t_end);
 }
 
 IntegrationError non_finite(std::string_view who, std::string_view what, double t, double t_reached,

@@ -26,7 +26,7 @@ struct IntegratorOptions {
   // component. Otherwise one finite entry > 0 per state component, and atol is unused.
   std::vector<double> atol_vector = {};
   double h = 1e-3;              // fixed step of rk4 (s)
-  long max_steps = 1'000'000;   // budget of accepted steps for one integrate() call
+  long max_steps = 1'000'000;   // budget of accepted steps of one session (one integrate() call)
   double h_initial = 0.0;       // first trial step (s); 0 lets the method choose
   // With h_initial = 0, the adaptive methods estimate their first step for an
   // integration over [t0, t0 + initial_time_scale] (s); 0 means [t0, t_end]. CVODE
@@ -45,7 +45,7 @@ struct IntegratorOptions {
   // to t_end, from the step that contained the root (no restart).
   bool stop_at_roots = true;
   // Wall-clock deadline of the integration (not a configuration key: simulate() sets it
-  // from RunOptions::wall_time_budget_s). Checked at every accepted step; past it the
+  // from RunOptions::wall_time_budget_s). Checked before every step; past it the
   // integration ends with IntegrationError TIME_BUDGET. Unset, no clock is read and the
   // result depends on nothing but the inputs.
   std::optional<std::chrono::steady_clock::time_point> deadline = std::nullopt;
@@ -183,11 +183,11 @@ StepBudgetExceeded step_budget_exceeded(std::string_view who, long steps, long b
 //    accepted steps<context>" (code kTimeBudget, flag "TIME_BUDGET").
 IntegrationError time_budget_exceeded(std::string_view who, long steps, double t_reached, double t_end,
                                       std::string_view context = {});
-// Throws time_budget_exceeded when options.deadline is set and has passed.
-void check_deadline(const IntegratorOptions& options, std::string_view who, long steps, double t, double t_end);
 //   "<who>: NON_FINITE <what> at t = <t><detail>"; t_reached: the last point known finite.
 IntegrationError non_finite(std::string_view who, std::string_view what, double t, double t_reached,
                             std::string_view detail = {});
+
+class IntegratorSession;
 
 class Integrator {
  public:
@@ -197,9 +197,16 @@ class Integrator {
   virtual std::string_view name() const = 0;
   const IntegratorOptions& options() const { return options_; }
 
-  // Integrates system from (t0, x0) towards t_end > t0. output_times must be
-  // non-decreasing and inside [t0, t_end]; the samples are interpolated (dense output /
-  // CVodeGetDky / Hermite), never obtained by forcing steps onto the grid.
+  // A stepping session of this method on `system` from (t0, x0) (integrators/session.hpp),
+  // with the step budget options.max_steps and options.deadline as its limits. Throws
+  // std::invalid_argument for a state of the wrong size or not finite, and for
+  // options.atol_vector of the wrong size. The system must outlive the session.
+  std::unique_ptr<IntegratorSession> start(const OdeSystem& system, double t0, std::span<const double> x0) const;
+
+  // Integrates system from (t0, x0) towards t_end > t0 in one call, over a session.
+  // output_times must be non-decreasing and inside [t0, t_end]; the samples are
+  // interpolated (dense output / CVodeGetDky / Hermite), never obtained by forcing steps
+  // onto the grid.
   // If the system has root functions, integration stops at the first accepted
   // crossing (respecting root_directions()), or with options.stop_at_roots == false
   // records every crossing and continues; a root function that is exactly zero at t0
@@ -216,9 +223,9 @@ class Integrator {
                               const IntegrationObservers& observers = {}) const;
 
  private:
-  // Implementations fill `result` (its output and steps carry the observers).
-  virtual void do_integrate(const OdeSystem& system, double t0, std::span<const double> x0, double t_end,
-                            std::span<const double> output_times, IntegrationResult& result) const = 0;
+  // The backend's session, its arguments checked.
+  virtual std::unique_ptr<IntegratorSession> make_session(const OdeSystem& system, double t0,
+                                                          std::span<const double> x0) const = 0;
   IntegratorOptions options_;
 };
 

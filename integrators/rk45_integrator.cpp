@@ -94,86 +94,127 @@ double initial_step(System& rhs, double t0, const State& x0, const State& dxdt0,
   return std::min(100.0 * h0, h1);
 }
 
+// The stepping session: the Dormand-Prince stepper with its state between calls.
+class Rk45Session final : public ExplicitStepSession {
+ public:
+  Rk45Session(const OdeSystem& system, const IntegratorOptions& options, double t0, std::span<const double> x0)
+      : ExplicitStepSession("rk45", system, options, t0, x0),
+        atol_(options.atol_vector.empty() ? State(x0.size(), options.atol) : options.atol_vector),
+        controlled_(ErrorChecker(atol_, options.rtol), StepAdjuster(options.h_max)),
+        x_(x0.size()), dxdt_(x0.size()), x_new_(x0.size()), dxdt_new_(x0.size()), x_interp_(x0.size()) {
+    start_at(t0, x0);
+  }
+
+ private:
+  // x(s) on the accepted step [t_, t_new_], the 4th-order continuous extension.
+  struct DenseOutput {
+    Rk45Session* session;
+    void operator()(double s, std::span<double> out) const {
+      Rk45Session& r = *session;
+      const Dopri5& dopri5 = r.controlled_.stepper();  // holds the stages of the accepted step
+      dopri5.calc_state(s, r.x_interp_, r.x_, r.dxdt_, r.t_, r.x_new_, r.dxdt_new_, r.t_new_);
+      std::copy(r.x_interp_.begin(), r.x_interp_.end(), out.begin());
+    }
+  };
+
+  // f at the start; the first step is estimated at the first advance, for its boundary.
+  void start_at(double t0, std::span<const double> x0) {
+    std::copy(x0.begin(), x0.end(), x_.begin());
+    t_ = t0;
+    auto rhs = counted_rhs(system(), stats_);
+    rhs(x_, dxdt_, t_);
+    first_step_pending_ = true;
+  }
+  void do_reset(double t, std::span<const double> x) override {
+    restart_roots(t, x);
+    start_at(t, x);
+  }
+  Advance::Outcome do_advance(double t_end) override;
+
+  State atol_;
+  ControlledDopri5 controlled_;
+  State x_, dxdt_, x_new_, dxdt_new_, x_interp_;
+  double t_ = 0.0, t_new_ = 0.0, dt_ = 0.0;  // s
+  bool first_step_pending_ = true;
+  DenseOutput dense_output_{this};
+};
+
+Advance::Outcome Rk45Session::do_advance(double t_end) {
+  const IntegratorOptions& opts = options();
+  const StepInterpolant x_of_t(dense_output_);
+  if (inside_step()) {  // stopped at a root inside the last step: its rest first
+    if (resume_step(x_of_t)) return Advance::Outcome::kRoot;
+    x_.swap(x_new_);
+    dxdt_.swap(dxdt_new_);
+    t_ = t_new_;
+  }
+  auto rhs = counted_rhs(system(), stats_);
+  if (first_step_pending_ && t_ < t_end) {
+    first_step_pending_ = false;
+    const double horizon =
+        opts.initial_time_scale > 0.0 ? std::min(opts.initial_time_scale, t_end - t_) : t_end - t_;
+    dt_ = opts.h_initial > 0.0 ? opts.h_initial
+                               : std::min(horizon, initial_step(rhs, t_, x_, dxdt_, horizon, atol_, opts.rtol));
+  }
+  while (t_ < t_end) {
+    check_step(t_, t_end);
+    for (;;) {
+      if (opts.h_max > 0.0) dt_ = std::min(dt_, opts.h_max);
+      // A remainder of a few ulps after this step would be a step the method cannot
+      // take: such a step is stretched to t_end.
+      const double tiny = std::max(1e-9 * dt_, 16.0 * std::numeric_limits<double>::epsilon() * std::abs(t_end));
+      bool last_step = t_ + dt_ >= t_end - tiny;
+      if (last_step && opts.h_max > 0.0 && t_end - t_ > opts.h_max) {
+        dt_ = 0.5 * (t_end - t_);  // stretched beyond h_max: two steps instead
+        last_step = false;
+      } else if (last_step) {
+        dt_ = t_end - t_;
+      }
+      if (!(dt_ > 0.0) || t_ + dt_ == t_ || dt_ < 4.0 * std::numeric_limits<double>::epsilon() * std::abs(t_)) {
+        std::ostringstream message;
+        message.precision(17);
+        message << "rk45: STEP_SIZE_UNDERFLOW: dt = " << dt_ << " at t = " << t_ << " after " << stats_.rejected_steps
+                << " rejected steps";
+        throw IntegrationError(RunStatus::Code::kStepUnderflow, message.str(), t_, "STEP_SIZE_UNDERFLOW");
+      }
+      double t_try = t_;
+      const auto outcome = controlled_.try_step(rhs, x_, dxdt_, t_try, x_new_, dxdt_new_, dt_);
+      if (outcome == odeint::success) {
+        t_new_ = last_step ? t_end : t_try;  // land exactly on t_end
+        break;
+      }
+      ++stats_.rejected_steps;  // dt has been reduced by the step adjuster
+    }
+    if (accept_step(t_, t_new_, x_new_, x_of_t)) return Advance::Outcome::kRoot;
+    x_.swap(x_new_);
+    dxdt_.swap(dxdt_new_);
+    t_ = t_new_;
+  }
+  stand_at(t_, x_);
+  return Advance::Outcome::kReached;
+}
+
 class Rk45Integrator final : public Integrator {
  public:
   using Integrator::Integrator;
   std::string_view name() const override { return "rk45"; }
 
  private:
-  void do_integrate(const OdeSystem& system, double t0, std::span<const double> x0, double t_end,
-                    std::span<const double> output_times, IntegrationResult& result) const override;
+  std::unique_ptr<IntegratorSession> make_session(const OdeSystem& system, double t0,
+                                                  std::span<const double> x0) const override {
+    return std::make_unique<Rk45Session>(system, options(), t0, x0);
+  }
 };
-
-void Rk45Integrator::do_integrate(const OdeSystem& system, double t0, std::span<const double> x0, double t_end,
-                       std::span<const double> output_times, IntegrationResult& result) const {
-  const IntegratorOptions& opts = options();
-  AcceptedStepHandler handler(name(), system, opts, t0, x0, output_times, result);
-
-  auto rhs = counted_rhs(system, result.stats);
-
-  const std::size_t n = x0.size();
-  const State atol = opts.atol_vector.empty() ? State(n, opts.atol) : opts.atol_vector;
-  ControlledDopri5 controlled(ErrorChecker(atol, opts.rtol), StepAdjuster(opts.h_max));
-  State x(x0.begin(), x0.end()), dxdt(n), x_new(n), dxdt_new(n), x_interp(n);
-  rhs(x, dxdt, t0);
-
-  double t = t0;
-  const double horizon =
-      opts.initial_time_scale > 0.0 ? std::min(opts.initial_time_scale, t_end - t0) : t_end - t0;
-  double dt = opts.h_initial > 0.0
-                  ? opts.h_initial
-                  : std::min(horizon, initial_step(rhs, t0, x, dxdt, horizon, atol, opts.rtol));
-  handler.run([&] {
-    while (t < t_end) {
-      handler.check_step_budget(t, t_end);
-      double t_new = 0.0;
-      for (;;) {
-        if (opts.h_max > 0.0) dt = std::min(dt, opts.h_max);
-        // A remainder of a few ulps after this step would be a step the method cannot
-        // take: such a step is stretched to t_end.
-        const double tiny = std::max(1e-9 * dt, 16.0 * std::numeric_limits<double>::epsilon() * std::abs(t_end));
-        bool last_step = t + dt >= t_end - tiny;
-        if (last_step && opts.h_max > 0.0 && t_end - t > opts.h_max) {
-          dt = 0.5 * (t_end - t);  // stretched beyond h_max: two steps instead
-          last_step = false;
-        } else if (last_step) {
-          dt = t_end - t;
-        }
-        if (!(dt > 0.0) || t + dt == t ||
-            dt < 4.0 * std::numeric_limits<double>::epsilon() * std::abs(t)) {
-          std::ostringstream message;
-          message.precision(17);
-          message << "rk45: STEP_SIZE_UNDERFLOW: dt = " << dt << " at t = " << t
-                  << " after " << result.stats.rejected_steps << " rejected steps";
-          throw IntegrationError(RunStatus::Code::kStepUnderflow, message.str(), t, "STEP_SIZE_UNDERFLOW");
-        }
-        double t_try = t;
-        const auto outcome = controlled.try_step(rhs, x, dxdt, t_try, x_new, dxdt_new, dt);
-        if (outcome == odeint::success) {
-          t_new = last_step ? t_end : t_try;  // land exactly on t_end
-          break;
-        }
-        ++result.stats.rejected_steps;  // dt has been reduced by the step adjuster
-      }
-
-      const Dopri5& dopri5 = controlled.stepper();  // holds the stages of the accepted step
-      const auto dense_output = [&](double s, std::span<double> out) {
-        dopri5.calc_state(s, x_interp, x, dxdt, t, x_new, dxdt_new, t_new);
-        std::copy(x_interp.begin(), x_interp.end(), out.begin());
-      };
-      if (handler.on_accepted_step(t, t_new, x_new, dense_output)) return;  // at a root
-      x.swap(x_new);
-      dxdt.swap(dxdt_new);
-      t = t_new;
-    }
-    handler.finish(t_end, x);
-  });
-}
 
 }  // namespace
 
 std::unique_ptr<Integrator> make_rk45_integrator(const IntegratorOptions& options) {
   return std::make_unique<Rk45Integrator>(options);
+}
+
+std::unique_ptr<IntegratorSession> make_rk45_session(const OdeSystem& system, const IntegratorOptions& options,
+                                                     double t0, std::span<const double> x0) {
+  return std::make_unique<Rk45Session>(system, options, t0, x0);
 }
 
 }  // namespace quadsim

@@ -137,93 +137,59 @@ std::optional<RootEvent> RootLocator::search(const StepInterpolant& x_of_t) {
   return crossing;
 }
 
-AcceptedStepHandler::AcceptedStepHandler(std::string_view integrator_name,
-                                         const OdeSystem& system,
-                                         const IntegratorOptions& options, double t0,
-                                         std::span<const double> x0,
-                                         std::span<const double> output_times,
-                                         IntegrationResult& result)
-    : name_(integrator_name),
-      options_(options),
-      output_times_(output_times),
-      result_(result),
-      roots_(integrator_name, system, options.root_time_tol, t0, x0, result.stats.root_evals),
-      x_sample_(x0.size()) {
-  result_.output.dim = x0.size();
-  result_.steps.dim = x0.size();
-  result_.roots_found.assign(system.root_count(), 0);
-  while (next_output_ < output_times_.size() && output_times_[next_output_] <= t0) {
-    result_.output.push(output_times_[next_output_++], x0);
+ExplicitStepSession::ExplicitStepSession(std::string_view name, const OdeSystem& system,
+                                         const IntegratorOptions& options, double t0, std::span<const double> x0)
+    : IntegratorSession(name, system, options, t0, x0), x_root_(x0.size()) {
+  restart_roots(t0, x0);
+}
+
+void ExplicitStepSession::restart_roots(double t, std::span<const double> x) {
+  inside_step_ = false;
+  roots_.reset();  // (its reference to root_evals is bound anew)
+  roots_.emplace(name(), system(), options().root_time_tol, t, x, stats_.root_evals);
+}
+
+void ExplicitStepSession::stop_at(const RootEvent& crossing, double t_a, const StepInterpolant& x_of_t) {
+  if (crossing.t == t_b_) {
+    std::copy(x_b_.begin(), x_b_.end(), x_root_.begin());
+  } else {
+    x_of_t(crossing.t, x_root_);
   }
-  if (options_.record_steps) result_.steps.push(t0, x0);
+  ++stats_.events;
+  std::copy(crossing.roots_found.begin(), crossing.roots_found.end(), roots_found().begin());
+  inside_step_ = true;
+  report({t_a, crossing.t, x_root_, false, &x_of_t});
+  stand_at(crossing.t, x_root_);
 }
 
-void AcceptedStepHandler::check_step_budget(double t, double t_end) const {
-  check_deadline(options_, name_, result_.stats.steps, t, t_end);
-  if (result_.stats.steps < options_.max_steps) return;
-  throw step_budget_exceeded(name_, result_.stats.steps, options_.max_steps, t, t_end);
-}
-
-bool AcceptedStepHandler::on_accepted_step(double t_a, double t_b, std::span<const double> x_b,
-                                           const StepInterpolant& x_of_t) {
+bool ExplicitStepSession::accept_step(double t_a, double t_b, std::span<const double> x_b,
+                                      const StepInterpolant& x_of_t) {
   if (!std::all_of(x_b.begin(), x_b.end(), [](double v) { return std::isfinite(v); })) {
     std::ostringstream what;
     what.precision(17);
     what << "state at the end of the step from t = " << t_a;
-    throw non_finite(name_, what.str(), t_b, t_a);
+    throw non_finite(name(), what.str(), t_b, t_a);
   }
-  ++result_.stats.steps;  // a step with a non-finite end is not counted
-
-  std::optional<RootEvent> crossing = roots_.check_step(t_a, t_b, x_b, x_of_t);
-  if (crossing && options_.stop_at_roots) {
-    result_.stop = StopReason::kRoot;
-    result_.t_stop = crossing->t;
-    result_.roots_found = crossing->roots_found;
-    result_.x_stop.resize(x_b.size());
-    if (crossing->t == t_b) {
-      std::copy(x_b.begin(), x_b.end(), result_.x_stop.begin());
-    } else {
-      x_of_t(crossing->t, result_.x_stop);
-    }
-    result_.root_events.push_back(std::move(*crossing));
-    result_.stats.events = 1;
-    sample_outputs_until(result_.t_stop, t_b, x_b, x_of_t);
-    // The step overshoots the root; the recorded trajectory ends at the stop.
-    if (options_.record_steps) result_.steps.push(result_.t_stop, result_.x_stop);
+  ++stats_.steps;  // a step with a non-finite end is not counted
+  t_b_ = t_b;
+  x_b_ = x_b;
+  if (std::optional<RootEvent> crossing = roots_->check_step(t_a, t_b, x_b, x_of_t)) {
+    stop_at(*crossing, t_a, x_of_t);
     return true;
   }
-  // Every root of the step is recorded; the integration goes on from t_b.
-  for (; crossing; crossing = roots_.next_crossing(x_of_t)) {
-    result_.root_events.push_back(std::move(*crossing));
-    ++result_.stats.events;
-  }
-  sample_outputs_until(t_b, t_b, x_b, x_of_t);
-  if (options_.record_steps) result_.steps.push(t_b, x_b);
+  report({t_a, t_b, x_b, true, &x_of_t});
   return false;
 }
 
-void AcceptedStepHandler::finish(double t_end, std::span<const double> x_end) {
-  result_.stop = StopReason::kReachedEnd;
-  result_.t_stop = t_end;
-  result_.x_stop.assign(x_end.begin(), x_end.end());
-}
-
-void AcceptedStepHandler::keep_partial_result(IntegrationError& error) {
-  // The result is abandoned with the throw: its samples move into the error.
-  error.set_partial(std::move(result_.output), std::move(result_.steps), result_.stats);
-}
-
-void AcceptedStepHandler::sample_outputs_until(double t, double t_b, std::span<const double> x_b,
-                                               const StepInterpolant& x_of_t) {
-  while (next_output_ < output_times_.size() && output_times_[next_output_] <= t) {
-    const double t_out = output_times_[next_output_++];
-    if (t_out == t_b) {
-      result_.output.push(t_out, x_b);
-    } else {
-      x_of_t(t_out, x_sample_);
-      result_.output.push(t_out, x_sample_);
-    }
+bool ExplicitStepSession::resume_step(const StepInterpolant& x_of_t) {
+  const double t_root = t();
+  inside_step_ = false;
+  if (std::optional<RootEvent> crossing = roots_->next_crossing(x_of_t)) {
+    stop_at(*crossing, t_root, x_of_t);
+    return true;
   }
+  report({t_root, t_b_, x_b_, true, &x_of_t});
+  return false;
 }
 
 }  // namespace quadsim

@@ -1,8 +1,8 @@
 #pragma once
 // Shared by the explicit Runge-Kutta backends (rk45, rk4): what happens after every
 // accepted step [t_a, t_b] — locate root-function crossings on the step's interpolant,
-// sample the requested output times on it, record the step. CVODE does all of this
-// itself (CVodeRootInit, CVodeGetDky).
+// report the step to the session's observer. CVODE does all of this itself
+// (CVodeRootInit, CVodeGetDky).
 
 #include <concepts>
 #include <type_traits>
@@ -13,27 +13,9 @@
 
 #include "integrators/integrator.hpp"
 #include "integrators/ode_system.hpp"
+#include "integrators/session.hpp"
 
 namespace quadsim {
-
-// x(t) for t in the current accepted step [t_a, t_b] (dense output / Hermite cubic): a
-// reference to the integrator's callable f(t, x), valid while the step is handled (it is
-// never stored). Not a std::function, which would allocate for every step whose callable
-// captures more than two pointers.
-class StepInterpolant {
- public:
-  template <class F>
-    requires(!std::is_same_v<std::remove_cv_t<F>, StepInterpolant> && std::invocable<F&, double, std::span<double>>)
-  StepInterpolant(F& f)  // implicit, as the callable is passed where one is expected
-      : object_(&f), call_([](const void* object, double t, std::span<double> x) {
-          (*static_cast<F*>(const_cast<void*>(object)))(t, x);
-        }) {}
-  void operator()(double t, std::span<double> x) const { call_(object_, t, x); }
-
- private:
-  const void* object_;
-  void (*call_)(const void*, double, std::span<double>);
-};
 
 // The system as odeint's callable sys(x, dxdt, t), counting evaluations in
 // stats.rhs_evals (rk45, rk4).
@@ -91,52 +73,47 @@ class RootLocator {
   std::vector<int> direction_;
 };
 
-// Post-processing of the accepted steps of an explicit one-step method; fills result.
-class AcceptedStepHandler {
- public:
-  // Samples the output times equal to t0 (with x0), records t0 if options.record_steps.
-  AcceptedStepHandler(std::string_view integrator_name, const OdeSystem& system,
-                      const IntegratorOptions& options, double t0, std::span<const double> x0,
-                      std::span<const double> output_times, IntegrationResult& result);
+// The part of the explicit Runge-Kutta sessions (rk45, rk4) that follows every accepted
+// step [t_a, t_b]: the end state checked, the step counted, root-function crossings
+// located on the step's interpolant, the step reported to the observer (up to the root
+// where the session stops). CVODE does the same itself (CVodeRootInit, CVodeGetDky).
+class ExplicitStepSession : public IntegratorSession {
+ protected:
+  // Evaluates the root functions at (t0, x0).
+  ExplicitStepSession(std::string_view name, const OdeSystem& system, const IntegratorOptions& options, double t0,
+                      std::span<const double> x0);
 
-  // Throws StepBudgetExceeded ("MAX_STEPS") if options.max_steps steps are used up at t,
-  // and IntegrationError "TIME_BUDGET" past options.deadline.
-  void check_step_budget(double t, double t_end) const;
+  // Before every step: the session's limits (StepLimits) at t.
+  void check_step(double t, double t_boundary) const { check_limits(stats_.steps, t, t_boundary); }
 
-  // Checks x_b is finite (IntegrationError "NON_FINITE"), counts the step, locates roots,
-  // samples outputs <= min(t_b, t_root). Returns true when stopped at a root; with
-  // options.stop_at_roots == false records every root of the step and returns false.
-  bool on_accepted_step(double t_a, double t_b, std::span<const double> x_b,
-                        const StepInterpolant& x_of_t);
+  // After an accepted step [t_a, t_b] ending at x_b (which must stay where it is until
+  // the next step): throws IntegrationError "NON_FINITE" for a non-finite x_b, counts the
+  // step, locates the earliest root. Without one, reports the step and returns false.
+  // With one, reports the step up to it, stands at the root (roots_found() set) and
+  // returns true: the step's rest is handled by resume_step() at the next advance.
+  bool accept_step(double t_a, double t_b, std::span<const double> x_b, const StepInterpolant& x_of_t);
 
-  // Marks the run as having reached t_end with state x_end.
-  void finish(double t_end, std::span<const double> x_end);
+  // The session stopped at a root inside its last step.
+  bool inside_step() const { return inside_step_; }
+  // Goes on inside that step: the next root in its rest (stands there, true), or the rest
+  // reported up to the step's end (false: the caller completes the step).
+  bool resume_step(const StepInterpolant& x_of_t);
 
-  // Runs the integrator's step loop `steps()`; an IntegrationError thrown from it (by
-  // this handler, the root locator or the integrator) leaves with the outputs, steps
-  // and statistics accumulated so far.
-  template <class StepLoop>
-  void run(StepLoop&& steps) {
-    try {
-      steps();
-    } catch (IntegrationError& error) {
-      keep_partial_result(error);
-      throw;
-    }
-  }
+  // reset(): the root functions evaluated at the new start (t, x).
+  void restart_roots(double t, std::span<const double> x);
+
+  IntegratorStats stats_;  // counted by the backend (steps, rejections, evaluations) and here
 
  private:
-  void keep_partial_result(IntegrationError& error);
-  void sample_outputs_until(double t, double t_b, std::span<const double> x_b,
-                            const StepInterpolant& x_of_t);
+  IntegratorStats do_stats() const override { return stats_; }
+  // Stands at the crossing's time, the state there from x_b or the interpolant.
+  void stop_at(const RootEvent& crossing, double t_a, const StepInterpolant& x_of_t);
 
-  std::string_view name_;
-  const IntegratorOptions& options_;
-  std::span<const double> output_times_;
-  std::size_t next_output_ = 0;
-  IntegrationResult& result_;
-  RootLocator roots_;
-  std::vector<double> x_sample_;
+  std::optional<RootLocator> roots_;
+  bool inside_step_ = false;
+  double t_b_ = 0.0;  // s, of the step stopped inside
+  std::span<const double> x_b_;
+  std::vector<double> x_root_;
 };
 
 }  // namespace quadsim
