@@ -407,6 +407,13 @@ void SampledClosedLoop::rhs(double t, std::span<const double> x, std::span<const
   loop_.rhs_held(t, x, h, dxdt);
 }
 
+void SampledClosedLoop::jacobian(double t, std::span<const double> x, std::span<const double> held,
+                                 std::span<double> jac) const {
+  ClosedLoop::Held h;
+  std::copy_n(held.begin(), ClosedLoop::kHeldCount, h.begin());
+  loop_.jacobian_held(t, x, h, jac);
+}
+
 void SampledClosedLoop::sample(double t, std::span<const double> x, std::span<double> held,
                                std::span<double> next) const {
   ClosedLoop::Sample s;

@@ -135,6 +135,9 @@ class ClosedLoop final : public OdeSystem {
   // The plant and actuator with the commanded input held at held[0..3]; the controller's
   // states (filter, q_j, v_j) do not move between samples (their derivatives are 0).
   void rhs_held(double t, std::span<const double> x, const Held& held, std::span<double> dxdt) const;
+  // d(rhs_held)/dx, row-major (engine/closed_loop_jacobian.cpp): the plant's Jacobian with
+  // the input held, the rotors' for dc_motor; rows and columns of the controller's states 0.
+  void jacobian_held(double t, std::span<const double> x, const Held& held, std::span<double> jac) const;
   // The controller at a sample (t, x): what it holds, and the raw attitude commands and
   // the derivatives of its own states there (for their discrete update).
   struct Sample {
@@ -222,6 +225,9 @@ class SampledClosedLoop final : public SampledSystem {
   std::vector<std::size_t> discrete_states() const override;
   void rhs(double t, std::span<const double> x, std::span<const double> held, std::span<double> dxdt) const override;
   void sample(double t, std::span<const double> x, std::span<double> held, std::span<double> next) const override;
+  // With integrator.jacobian = "analytic": ClosedLoop::jacobian_held.
+  bool has_jacobian() const override { return loop_.scenario().jacobian == JacobianSource::kAnalytic; }
+  void jacobian(double t, std::span<const double> x, std::span<const double> held, std::span<double> jac) const override;
 
  private:
   const ClosedLoop& loop_;

@@ -375,4 +375,82 @@ void ClosedLoop::jacobian(double t, std::span<const double> x, std::span<double>
   }
 }
 
+void ClosedLoop::jacobian_held(double /*t*/, std::span<const double> x, const Held& held,
+                               std::span<double> jac) const {
+  // The plant (and rotors) between two samples (docs/model.md §15): rhs_held with the
+  // commanded input fixed, so that only the plant's own terms and, for dc_motor, the
+  // rotor states move the derivatives. The controller's states have derivative 0.
+  using namespace plant_index;
+  const int n = layout_.size;
+  const ModelCoefficients& a = plant_.coefficients();
+  const double m = plant_.params().m;
+  const Friction friction = scenario_.friction;
+  const AttitudeTrig tr = attitude_trig(x[kPhi], x[kTheta], x[kPsi]);
+  const double p = x[kPhiDot], q = x[kThetaDot], r = x[kPsiDot];
+  const Inputs commanded = {held[0], held[1], held[2], held[3]};
+  const bool motor = layout_.rotor_offset >= 0;
+  const int ro = layout_.rotor_offset;
+  const std::span<const double> rotors = motor ? x.subspan(ro, 4) : std::span<const double>{};
+  const ActuatorOutput act = actuator_.apply(commanded, rotors);
+  // dU_k/dOm_i = 2 A_ki Om_i and dOm/dOm_i = +-1 for the rotor states; nothing else moves U.
+  const auto& A = actuator_.allocation().matrix();
+  const auto du = [&](int k, int i) { return motor ? 2.0 * A[k][i] * rotors[i] : 0.0; };
+  constexpr std::array<double, 4> kResidualSign = {1.0, -1.0, 1.0, -1.0};
+
+  std::fill(jac.begin(), jac.begin() + static_cast<std::ptrdiff_t>(n) * n, 0.0);
+  const auto at = [&](int i, int j) -> double& { return jac[static_cast<std::size_t>(i) * n + j]; };
+  for (int i : {kPhi, kTheta, kPsi, kX, kY, kZ}) at(i, i + 1) = 1.0;
+  // phi_ddot = a1 q r + a2 F(p) + a3 Om q + b1 U2 + d_phi (docs/model.md §3.1)
+  at(kPhiDot, kPhiDot) = a.a2 * friction_slope(friction, p);
+  at(kPhiDot, kThetaDot) = a.a1 * r + a.a3 * act.residual;
+  at(kPhiDot, kPsiDot) = a.a1 * q;
+  // theta_ddot = a4 p r + a5 F(q) + a6 Om p + b2 U3 + d_theta
+  at(kThetaDot, kPhiDot) = a.a4 * r + a.a6 * act.residual;
+  at(kThetaDot, kThetaDot) = a.a5 * friction_slope(friction, q);
+  at(kThetaDot, kPsiDot) = a.a4 * p;
+  // psi_ddot = a7 p q + a8 F(r) + b3 U4 + d_psi
+  at(kPsiDot, kPhiDot) = a.a7 * q;
+  at(kPsiDot, kThetaDot) = a.a7 * p;
+  at(kPsiDot, kPsiDot) = a.a8 * friction_slope(friction, r);
+  // Translational: a_v v + c(phi, theta, psi) U1/m, with the direction cosines c.
+  const double cphi = tr.cphi, sphi = tr.sphi, cth = tr.cth, sth = tr.sth, cpsi = tr.cpsi, spsi = tr.spsi;
+  const double thrust_acc = act.applied[0] / m;
+  struct Row {
+    int i, v;
+    double a_v, c, dc_phi, dc_theta, dc_psi;
+  };
+  const std::array<Row, 3> rows = {{
+      {kXDot, kXDot, a.a9, cphi * sth * cpsi + sphi * spsi, -sphi * sth * cpsi + cphi * spsi, cphi * cth * cpsi,
+       -cphi * sth * spsi + sphi * cpsi},
+      {kYDot, kYDot, a.a10, cphi * sth * spsi - sphi * cpsi, -sphi * sth * spsi - cphi * cpsi, cphi * cth * spsi,
+       cphi * sth * cpsi + sphi * spsi},
+      {kZDot, kZDot, a.a11, cphi * cth, -sphi * cth, -cphi * sth, 0.0},
+  }};
+  for (const Row& row : rows) {
+    at(row.i, row.v) = row.a_v;
+    at(row.i, kPhi) = thrust_acc * row.dc_phi;
+    at(row.i, kTheta) = thrust_acc * row.dc_theta;
+    at(row.i, kPsi) = thrust_acc * row.dc_psi;
+  }
+  if (!motor) return;
+  for (int i = 0; i < 4; ++i) {
+    const int om_i = ro + i;
+    at(kPhiDot, om_i) = a.b1 * du(1, i) + a.a3 * q * kResidualSign[i];
+    at(kThetaDot, om_i) = a.b2 * du(2, i) + a.a6 * p * kResidualSign[i];
+    at(kPsiDot, om_i) = a.b3 * du(3, i);
+    for (const Row& row : rows) at(row.i, om_i) = row.c / m * du(0, i);
+  }
+  // Om_i_dot = b V_i - beta0 - beta1 Om_i - beta2 Om_i^2, V_i = clamp((beta0 + beta1 Om_i* +
+  // beta2 Om_i*^2 + k_m (Om_i* - Om_i)) / b, v_min, v_max), Om_i* from the held command.
+  const DcMotorParams& mp = scenario_.actuator.motor;
+  const RotorSpeeds target = actuator_.allocation().rotor_speeds(commanded);
+  for (int i = 0; i < 4; ++i) {
+    const double om = rotors[i], star = target[i];
+    const double v_raw = (mp.beta0 + mp.beta1 * star + mp.beta2 * star * star + mp.k_m * (star - om)) / mp.b;
+    double d = -(mp.beta1 + 2.0 * mp.beta2 * om);
+    if (inside(v_raw, mp.v_min, mp.v_max)) d -= mp.k_m;
+    at(ro + i, ro + i) = d;
+  }
+}
+
 }  // namespace quadsim

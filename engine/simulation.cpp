@@ -10,6 +10,7 @@
 
 #include "engine/envelope.hpp"
 #include "engine/sampled/sample_driver.hpp"
+#include "engine/simulator.hpp"
 #include "engine/switched/event_driver.hpp"
 #include "integrators/registry.hpp"
 
@@ -293,72 +294,58 @@ RunResult integrate_scenario(const Scenario& scenario, const ClosedLoop& loop, R
     }
   }
   const StopFunctions* stops = envelope.active() ? &envelope : nullptr;
+  LoopObservers observers;
 
   if (sampled) {
     const SampledClosedLoop sampled_loop(loop, 1.0 / scenario.controller.sample_rate);
-    const auto held_values = [](std::span<const double> held) {
+    SamplingHooks hooks(sampled_loop,
+                        {scenario.controller.sample_rate, static_cast<int>(scenario.controller.delay_samples)}, 0.0,
+                        scenario.t_final);
+    const auto held_values = [&hooks] {
       ClosedLoop::Held h;
-      std::copy_n(held.begin(), ClosedLoop::kHeldCount, h.begin());
+      std::copy_n(hooks.held().begin(), ClosedLoop::kHeldCount, h.begin());
       return h;
     };
-    SampledObservers observers;
-    observers.output = [&](double t, std::span<const double> x, std::span<const double> held) {
-      recorder.record_with(t, x, [&] { return loop.diagnostics_held(t, x, held_values(held)); });
+    observers.record_sample_restarts = true;
+    observers.output = [&](double t, std::span<const double> x) {
+      recorder.record_with(t, x, [&] { return loop.diagnostics_held(t, x, held_values()); });
     };
-    observers.step = [&](double t, std::span<const double> x, std::span<const double> held) {
-      recorder.record_step_with(t, [&] { return loop.diagnostics_held(t, x, held_values(held)); });
-    };
-    const SampledRunResult res =
-        integrate_sampled(sampled_loop, *integrator, 0.0, x0, scenario.t_final, grid,
-                          {scenario.controller.sample_rate, static_cast<int>(scenario.controller.delay_samples)},
-                          stops, &observers);
-    return recorder.finish({}, res.status, res.stats, res.samples);
+    if (options.record_steps)
+      observers.step = [&](double t, std::span<const double> x) {
+        recorder.record_step_with(t, [&] { return loop.diagnostics_held(t, x, held_values()); });
+      };
+    const LoopResult res = run_loop(*integrator, hooks.system(), stops, 0.0, x0, scenario.t_final, grid, hooks, observers);
+    return recorder.finish({}, res.status, res.stats, hooks.samples());
   }
 
   if (scenario.controller.switching_mode == SwitchingMode::kEvent) {
     const SwitchedClosedLoop switched(loop);
-    SwitchedObservers observers;
-    observers.output = [&](double t, std::span<const double> x, std::span<const double> sw) {
-      const SwitchValues values = to_values(sw);
+    SwitchingHooks hooks(switched, scenario.switching, integrator_info(scenario.integrator).uses_jacobian);
+    observers.output = [&](double t, std::span<const double> x) {
+      const SwitchValues values = to_values(hooks.switch_values(t, x));
       recorder.record(t, x, &values);
     };
-    observers.step = [&](double t, std::span<const double> x, std::span<const double> sw) {
-      const SwitchValues values = to_values(sw);
-      recorder.record_step(t, x, &values);
-    };
-    SwitchedRunResult res = integrate_switched(switched, *integrator, 0.0, x0, scenario.t_final, grid,
-                                               scenario.switching, stops, &observers);
+    if (options.record_steps)
+      observers.step = [&](double t, std::span<const double> x) {
+        const SwitchValues values = to_values(hooks.switch_values(t, x));
+        recorder.record_step(t, x, &values);
+      };
+    LoopResult res = run_loop(*integrator, hooks.system(), stops, 0.0, x0, scenario.t_final, grid, hooks, observers);
     if (res.status.code == RunStatus::Code::kZeno && scenario.controller.reaching_law == ReachingLaw::kSuperTwisting)
       res.status.message +=
           " (super_twisting: S_j = 0 is a second-order sliding set; simulate it with switching_mode = \"smooth\" or "
           "a sampled controller, controller.sample_rate > 0)";
-    return recorder.finish(std::move(res.events), res.status, res.stats);
+    return recorder.finish(hooks.events(), res.status, res.stats);
   }
 
   // The samples go to the recorder as the integrator makes them; on a failure those up
   // to it are what a user debugging the blow-up needs.
-  IntegrationObservers observers;
+  LoopHooks plain;
   observers.output = [&](double t, std::span<const double> x) { recorder.record(t, x, nullptr); };
-  observers.step = [&](double t, std::span<const double> x) { recorder.record_step(t, x, nullptr); };
-  try {
-    if (stops) {
-      const IntegrationResult res =
-          integrator->integrate(StoppableSystem(loop, *stops), 0.0, x0, scenario.t_final, grid, observers);
-      if (res.stop == StopReason::kRoot) {
-        // The closed loop has no roots of its own in smooth mode: the root is the
-        // envelope's, which is not a switching event.
-        IntegratorStats stats = res.stats;
-        stats.events = 0;
-        for (std::size_t k = 0; k < res.roots_found.size(); ++k)
-          if (res.roots_found[k] != 0) return recorder.finish({}, envelope.stopped(k, res.t_stop, res.x_stop), stats);
-      }
-      return recorder.finish({}, RunStatus::success(res.t_stop), res.stats);
-    }
-    const IntegrationResult res = integrator->integrate(loop, 0.0, x0, scenario.t_final, grid, observers);
-    return recorder.finish({}, RunStatus::success(res.t_stop), res.stats);
-  } catch (const IntegrationError& e) {
-    return recorder.finish({}, e.status(), e.stats());
-  }
+  if (options.record_steps)
+    observers.step = [&](double t, std::span<const double> x) { recorder.record_step(t, x, nullptr); };
+  const LoopResult res = run_loop(*integrator, loop, stops, 0.0, x0, scenario.t_final, grid, plain, observers);
+  return recorder.finish({}, res.status, res.stats);
 }
 
 }  // namespace

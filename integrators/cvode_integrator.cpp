@@ -273,7 +273,7 @@ class CvodeSession final : public IntegratorSession {
 
  private:
   Advance::Outcome do_advance(double t_boundary) override;
-  void do_reset(double t, std::span<const double> x) override;
+  void do_reset(double t, std::span<const double> x, Restart restart) override;
   IntegratorStats do_stats() const override;
 
   // x(s) on the last step, from CVODE's Nordsieck history (CVodeGetDky).
@@ -361,7 +361,7 @@ IntegratorStats CvodeSession::do_stats() const {
   return stats;
 }
 
-void CvodeSession::do_reset(double t, std::span<const double> x) {
+void CvodeSession::do_reset(double t, std::span<const double> x, Restart /*restart: order 1, estimated*/) {
   // CVodeReInit sets CVODE's counters to 0, and the linear solver's at the first step
   // after it: the statistics so far are kept here (and only if a step was tried since
   // the last (re)init, before which the linear solver's counters are still the old ones).

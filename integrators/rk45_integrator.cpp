@@ -125,9 +125,11 @@ class Rk45Session final : public ExplicitStepSession {
     rhs(x_, dxdt_, t_);
     first_step_pending_ = true;
   }
-  void do_reset(double t, std::span<const double> x) override {
+  void do_reset(double t, std::span<const double> x, Restart restart) override {
     restart_roots(t, x);
     start_at(t, x);
+    // dt_ holds the step the controller proposed after the last accepted one.
+    if (restart == Restart::kKeepStep && dt_ > 0.0) first_step_pending_ = false;
   }
   Advance::Outcome do_advance(double t_end) override;
 

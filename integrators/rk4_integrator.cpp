@@ -57,7 +57,7 @@ class Rk4Session final : public ExplicitStepSession {
     auto rhs = counted_rhs(system(), stats_);
     rhs(x_, dxdt_, t_);
   }
-  void do_reset(double t, std::span<const double> x) override {
+  void do_reset(double t, std::span<const double> x, Restart /*restart: the step is h*/) override {
     restart_roots(t, x);
     start_at(t, x);
   }

@@ -67,14 +67,14 @@ Advance IntegratorSession::advance_to(double t_boundary) {
   return advance;
 }
 
-void IntegratorSession::reset(double t, std::span<const double> x) {
+void IntegratorSession::reset(double t, std::span<const double> x, Restart restart) {
   if (x.size() != x_.size())
     throw std::invalid_argument(name_ + "::reset: x has size " + std::to_string(x.size()) + ", the system has dimension " +
                                 std::to_string(x_.size()));
   if (!std::isfinite(t) || !std::all_of(x.begin(), x.end(), [](double v) { return std::isfinite(v); }))
     throw std::invalid_argument(name_ + "::reset: t = " + text_of(t) + " or x is not finite");
   const auto begin = std::chrono::steady_clock::now();
-  do_reset(t, x);
+  do_reset(t, x, restart);
   stand_at(t, x);
   failed_ = false;
   wall_time_s_ += seconds_since(begin);

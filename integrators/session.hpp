@@ -7,7 +7,10 @@
 
 #include <chrono>
 #include <concepts>
+#include <algorithm>
 #include <cstddef>
+#include <limits>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -124,8 +127,16 @@ class IntegratorSession {
 
   // Throws std::invalid_argument for a boundary before t() or not finite.
   Advance advance_to(double t_boundary);
+  // How the method restarts: its first step estimated anew (as a new session would), or
+  // the step size it had reached (a restart at a discontinuity of the right-hand side
+  // only, such as a sample of a digital controller: the solution is continuous and its
+  // scale unchanged, and the error test still rejects a step too long for the restart).
+  // kKeepStep applies to the one-step methods (rk45; rk4's step is h anyway). CVODE
+  // restarts at order 1, whatever it was before, and there its own estimate suits
+  // better than the step of a higher order (docs/model.md §8.2): it estimates again.
+  enum class Restart { kEstimate, kKeepStep };
   // Throws std::invalid_argument for a state of the wrong size or not finite.
-  void reset(double t, std::span<const double> x);
+  void reset(double t, std::span<const double> x, Restart restart = Restart::kEstimate);
 
  protected:
   IntegratorSession(std::string_view name, const OdeSystem& system, const IntegratorOptions& options, double t0,
@@ -144,7 +155,7 @@ class IntegratorSession {
   friend class Integrator;  // adds the time its start() spent building the session
   void add_wall_time(double seconds) { wall_time_s_ += seconds; }
   virtual Advance::Outcome do_advance(double t_boundary) = 0;
-  virtual void do_reset(double t, std::span<const double> x) = 0;
+  virtual void do_reset(double t, std::span<const double> x, Restart restart) = 0;
   virtual IntegratorStats do_stats() const = 0;
 
   std::string name_;

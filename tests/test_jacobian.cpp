@@ -372,5 +372,87 @@ TEST(AnalyticJacobianRun, OnlyWhereItApplies) {
   EXPECT_EQ(analytic.stats.rhs_evals, quotients.stats.rhs_evals);
 }
 
+// The sampled controller's plant between samples (docs/model.md §15, ClosedLoop::jacobian_held):
+// against central differences of rhs_held at random seeded states and held inputs, for
+// every actuator and friction form. rhs_held is smooth in x away from the rotor clamps
+// (saturated: the clamp acts on the held command, not on x; dc_motor: the voltage clamp),
+// so every state is compared; dc_motor states near the voltage clamp are skipped.
+TEST(HeldJacobian, AgainstCentralDifferences) {
+  for (const ActuatorKind actuator : {ActuatorKind::kIdeal, ActuatorKind::kSaturated, ActuatorKind::kDcMotor}) {
+    for (const Friction friction : {Friction::kSquared, Friction::kOdd}) {
+      Scenario sc = scenario_for({ReachingLaw::kAdaptiveIntegral, Switching::kTanh, actuator, friction});
+      const ClosedLoop loop(sc);
+      const std::size_t n = loop.dimension();
+      std::mt19937_64 rng(20261224u + 7u * static_cast<unsigned>(actuator) + static_cast<unsigned>(friction));
+      std::uniform_real_distribution<double> u(-1.0, 1.0);
+      std::vector<double> jac(n * n), fp(n), fm(n);
+      int compared = 0;
+      for (int trial = 0; trial < 200 && compared < 40; ++trial) {
+        const double t = 10.0 + 10.0 * u(rng);
+        const std::vector<double> x = random_state(loop, rng);
+        // Held U: thrust around hover, torques of either sign; gains and switch values.
+        ClosedLoop::Held held{};
+        held[0] = sc.vehicle.m * sc.vehicle.g * (1.0 + 0.5 * u(rng));
+        for (int k = 1; k < 4; ++k) held[k] = 0.05 * u(rng);
+        for (int k = 4; k < ClosedLoop::kHeldCount; ++k) held[k] = u(rng);
+        // dc_motor: the speed loop's voltage clamp is a kink in x; a state whose voltage lies
+        // within 1e-3 V of it (a difference step moves it by k_m h / b < 1e-4 V) is skipped.
+        if (actuator == ActuatorKind::kDcMotor) {
+          const DcMotorParams& mp = sc.actuator.motor;
+          const RotorSpeeds star = loop.actuator().allocation().rotor_speeds({held[0], held[1], held[2], held[3]});
+          bool near_clamp = false;
+          for (int i = 0; i < 4; ++i) {
+            const double om = x[loop.layout().rotor_offset + i];
+            const double v = (mp.beta0 + mp.beta1 * star[i] + mp.beta2 * star[i] * star[i] + mp.k_m * (star[i] - om)) / mp.b;
+            near_clamp |= std::abs(v - mp.v_min) < 1e-3 || std::abs(v - mp.v_max) < 1e-3;
+          }
+          if (near_clamp) continue;
+        }
+        loop.jacobian_held(t, x, held, jac);
+        for (std::size_t j = 0; j < n; ++j) {
+          const double h = 1e-6 * std::max(1.0, std::abs(x[j]));
+          std::vector<double> xp = x, xm = x;
+          xp[j] += h;
+          xm[j] -= h;
+          loop.rhs_held(t, xp, held, fp);
+          loop.rhs_held(t, xm, held, fm);
+          for (std::size_t i = 0; i < n; ++i) {
+            const double difference = (fp[i] - fm[i]) / (xp[j] - xm[j]);
+            const double analytic = jac[i * n + j];
+            const double tol = 1e-6 * std::abs(analytic) + 1e-6 * (1.0 + std::abs(fp[i])) / std::max(1.0, std::abs(x[j]));
+            ASSERT_LE(std::abs(analytic - difference), tol)
+                << kActuatorNames[static_cast<int>(actuator)] << " d f_" << i << " / d x_" << j << ": analytic "
+                << analytic << ", central difference " << difference;
+          }
+        }
+        ++compared;
+      }
+      EXPECT_EQ(compared, 40) << kActuatorNames[static_cast<int>(actuator)];
+    }
+  }
+}
+
+// A sampled run with the held Jacobian (integrator.jacobian = "analytic") takes CVODE's
+// steps with the Jacobian's evaluations instead of difference quotients: no RHS evaluations
+// for it, and the same trajectory within the integration tolerance.
+TEST(HeldJacobian, SampledRunUsesIt) {
+  Scenario sc = paper_scenario();
+  sc.controller.sample_rate = 1000.0;
+  sc.t_final = 2.0;
+  const RunResult quotients = simulate(sc);
+  sc.jacobian = JacobianSource::kAnalytic;
+  const RunResult analytic = simulate(sc);
+  ASSERT_TRUE(quotients.status.ok() && analytic.status.ok());
+  // Every Jacobian by difference quotients costs one evaluation per state.
+  const long n = static_cast<long>(make_state_layout(sc).size);
+  EXPECT_GT(quotients.stats.jacobian_evals, 0);
+  EXPECT_LE(analytic.stats.rhs_evals, quotients.stats.rhs_evals - n * quotients.stats.jacobian_evals +
+                                          analytic.stats.rhs_evals / 10);
+  double largest = 0.0;
+  for (std::size_t i = 0; i < analytic.state.data.size(); ++i)
+    largest = std::max(largest, std::abs(analytic.state.data[i] - quotients.state.data[i]));
+  EXPECT_LT(largest, 1e-6);  // rtol 1e-6, atol 1e-8 on states of order 1
+}
+
 }  // namespace
 }  // namespace quadsim

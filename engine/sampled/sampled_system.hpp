@@ -29,6 +29,11 @@ class SampledSystem {
   // controller's states advanced to their values at the next sample (next; the other
   // components are not used).
   virtual void sample(double t, std::span<const double> x, std::span<double> held, std::span<double> next) const = 0;
+  // Optional: df/dx between samples, row-major, for the held values (a method that uses a
+  // Jacobian then gets it instead of difference quotients).
+  virtual bool has_jacobian() const { return false; }
+  virtual void jacobian(double /*t*/, std::span<const double> /*x*/, std::span<const double> /*held*/,
+                        std::span<double> /*jac*/) const {}
 };
 
 // Options of the sampled driver (docs/model.md §15).

@@ -1,16 +1,55 @@
 #pragma once
-// The event-mode driver (docs/event_mode.md §5-§6): integrates a SwitchedSystem with
-// any integrator, restarting it at every event.
+// Event mode as hooks of the simulator loop (docs/event_mode.md §5-§6): a SwitchedSystem
+// integrated in one discrete mode after another, the integrator restarted at every event.
 
+#include <deque>
 #include <functional>
+#include <optional>
 #include <span>
 #include <vector>
 
+#include "engine/simulator.hpp"
 #include "engine/stop_functions.hpp"
+#include "engine/switched/filippov.hpp"
+#include "engine/switched/moded_system.hpp"
 #include "engine/switched/switched_system.hpp"
 #include "integrators/integrator.hpp"
 
 namespace quadsim {
+
+// The loop's hooks for event mode: the modes at t0, the Filippov rules at every root of
+// a switching function, the event-rate and Zeno guards. system() is what the loop
+// integrates: the switched system in the current mode (ModedSystem).
+class SwitchingHooks final : public LoopHooks {
+ public:
+  // difference_jacobian: for methods that use a Jacobian (ModedSystem).
+  SwitchingHooks(const SwitchedSystem& system, const SwitchingOptions& options, bool difference_jacobian);
+
+  const OdeSystem& system() const { return moded_; }
+  const std::vector<SwitchEvent>& events() const { return events_; }
+  const SwitchMode& mode() const { return mode_; }
+  // The switch values in effect at (t, x): sigma_j, or the sliding channels' equivalent values.
+  std::vector<double> switch_values(double t, std::span<const double> x) const;
+
+  std::optional<RunStatus> on_start(double t0, std::vector<double>& x) override;
+  std::optional<RunStatus> on_root(double t, std::span<const double> x, std::span<const int> roots_found) override;
+  std::string context() const override;
+  void finish(IntegratorStats& stats) const override;
+
+ private:
+  RunStatus second_order_status(double t) const;
+
+  const SwitchedSystem& system_;
+  SwitchingOptions options_;
+  FilippovRules rules_;
+  ModedSystem moded_;
+  SwitchMode mode_;
+  std::vector<SwitchEvent> events_;
+  std::deque<double> recent_events_;  // s, the events of the last second
+  int stalls_ = 0;                    // consecutive events without progress in time
+  double last_restart_t_ = 0.0;       // s
+  bool stopped_at_start_ = false;     // a second-order sliding set at t0
+};
 
 // Where integrate_switched delivers output samples and accepted steps, with the switch
 // values in effect there, instead of SwitchedRunResult::output / steps.

@@ -16,6 +16,15 @@ ModedSystem::ModedSystem(const SwitchedSystem& system, SwitchMode mode, const Sw
       any_sliding_(mode_.any_sliding()),
       difference_jacobian_(difference_jacobian) {}
 
+void ModedSystem::set_mode(SwitchMode mode) {
+  mode_ = std::move(mode);
+  any_sliding_ = mode_.any_sliding();
+  memo_valid_ = false;
+  warm_ = {};
+  warm_samples_ = {};
+  fixed_sw_.clear();
+}
+
 const std::vector<double>& ModedSystem::solve(double t, std::span<const double> x, std::span<double> dxdt) const {
   if (!(memo_valid_ && t == memo_t_ && std::equal(x.begin(), x.end(), memo_x_.begin(), memo_x_.end()))) {
     memo_sw_.assign(mode_.sigma.begin(), mode_.sigma.end());

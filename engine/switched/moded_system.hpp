@@ -41,6 +41,10 @@ class ModedSystem final : public OdeSystem {
   // sampling outputs during an integration does not change it.
   std::vector<double> switch_values(double t, std::span<const double> x) const;
   const SwitchMode& mode() const { return mode_; }
+  // Another mode, for the integration that restarts at an event: the system then behaves
+  // as one newly made in it (nothing of the previous solves is kept), but that
+  // equivalent_rhs_evals() goes on counting.
+  void set_mode(SwitchMode mode);
   // Number of extra RHS evaluations spent on equivalent values.
   long equivalent_rhs_evals() const { return extra_evals_; }
 
