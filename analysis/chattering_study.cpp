@@ -111,7 +111,7 @@ Scenario cell_scenario(const Scenario& base, ReachingLaw law, const Treatment& t
   return sc;
 }
 
-Reference reference_for(const Scenario& base, ReachingLaw law, const Treatment& t) {
+ReferenceRun reference_for(const Scenario& base, ReachingLaw law, const Treatment& t) {
   Treatment ref = t;
   // The ideal sign inside the RHS is an approximation of the discontinuous system, whose
   // exact (Filippov) solution event mode computes.

@@ -62,12 +62,12 @@ Scenario cell_scenario(const Scenario& base, ReachingLaw law, const Treatment& t
 // four steps per period (every sample restarts the integrator, where a one-step method
 // loses nothing); the ideal sign in the RHS against the exact solution of the
 // discontinuous system, event mode's.
-struct Reference {
+struct ReferenceRun {
   std::string name;  // "<law>/<treatment of the reference>/<integrator>"
   std::string treatment;
   Scenario scenario;
 };
-Reference reference_for(const Scenario& base, ReachingLaw law, const Treatment& t);
+ReferenceRun reference_for(const Scenario& base, ReachingLaw law, const Treatment& t);
 inline constexpr double kReferenceRtol = 1e-12;
 inline constexpr double kReferenceAtol = 1e-14;
 

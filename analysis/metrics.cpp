@@ -113,8 +113,8 @@ void require_same_grid(const RunResult& run, const RunResult& reference) {
 }  // namespace
 
 Window default_window(const Scenario& scenario) {
-  if (scenario.t_final >= 20.0) return Window{10.0, 20.0};
-  return Window{0.5 * scenario.t_final, scenario.t_final};
+  const std::array<double, 2> w = metrics_window(scenario);
+  return Window{w[0], w[1]};
 }
 
 double total_variation(std::span<const double> values) {

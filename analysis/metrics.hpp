@@ -26,8 +26,8 @@ struct Window {
   double t_b = 20.0;  // s
 };
 
-// The default metrics window of a scenario (docs/model.md §10): [10, 20] s, or the
-// second half of a shorter run.
+// The metrics window of a scenario (docs/model.md §10): metrics.window, by default the
+// second half of the run ([10, 20] s for the paper's 20 s).
 Window default_window(const Scenario& scenario);
 
 struct ErrorStatistics {

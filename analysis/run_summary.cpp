@@ -77,7 +77,10 @@ std::vector<double> summarize_run(const Scenario& scenario, const RunResult& run
   double peak_error = run.t.empty() ? kNaN : 0.0, peak_tilt = run.t.empty() ? kNaN : 0.0;
   for (std::size_t i = 0; i < run.t.size(); ++i) {
     const std::span<const double> x(run.state.data.data() + i * run.state.cols(), run.state.cols());
-    peak_error = std::max(peak_error, position_error(scenario.reference, run.t[i], x));
+    // |p_d - p| from the recorded reference (x_d, y_d, z_d: columns 3..5).
+    const double ex = run.reference(i, 3) - x[plant_index::kX], ey = run.reference(i, 4) - x[plant_index::kY],
+                 ez = run.reference(i, 5) - x[plant_index::kZ];
+    peak_error = std::max(peak_error, std::sqrt(ex * ex + ey * ey + ez * ez));
     peak_tilt = std::max(peak_tilt, tilt_deg(x));
   }
   v.push_back(peak_error);

@@ -17,7 +17,7 @@
 #include "engine/closed_loop.hpp"
 #include "engine/simulation.hpp"
 #include "experiments/common/allocator.hpp"
-#include "experiments/common/config.hpp"
+#include "config/toml.hpp"
 #include "experiments/common/reporting.hpp"
 #include "io/hdf5_file.hpp"
 #include "io/run_schema.hpp"
@@ -114,7 +114,7 @@ class DiscardingSink final : public RunSink {
 enum class Output { kDiscarded, kHdf5, kBareHdf5 };
 
 void BM_PaperScenarioOutput(benchmark::State& state, Output output, const std::string& integrator) {
-  const cli::LoadedConfig cfg = cli::load_config(std::nullopt, {"integrator.name=" + integrator});
+  const config::LoadedConfig cfg = config::load_config(std::nullopt, {"integrator.name=" + integrator});
   const std::filesystem::path dir =
       std::filesystem::temp_directory_path() / ("quadsim_bench_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
@@ -177,7 +177,7 @@ BENCHMARK_CAPTURE(BM_PaperScenarioOutput, bare_hdf5_cvode_bdf, Output::kBareHdf5
 // (`bare_hdf5`), in one piece of 2001 rows. With the caches warm from the previous
 // write, this is the least the layout costs (docs/performance.md §11).
 void BM_ResultsWriteOnly(benchmark::State& state, Output output) {
-  const cli::LoadedConfig cfg = cli::load_config(std::nullopt, {"integrator.name=rk45"});
+  const config::LoadedConfig cfg = config::load_config(std::nullopt, {"integrator.name=rk45"});
   RunOptions options;
   cli::keep_metrics_window(cfg.scenario, options);
   const RunResult run = simulate(cfg.scenario, options);

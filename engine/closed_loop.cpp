@@ -7,6 +7,19 @@
 
 namespace quadsim {
 
+namespace {
+
+// The same component with the same parameters in effect (values set for other kinds aside).
+bool same_component(const ComponentChoice& a, const ComponentChoice& b) {
+  if (a.kind != b.kind) return false;
+  const DisturbanceInfo* info = disturbance_registry().find(a.kind);
+  for (const ParameterSpec& p : info->parameters)
+    if (a.value(*info, p) != b.value(*info, p)) return false;
+  return true;
+}
+
+}  // namespace
+
 std::vector<std::string> StateLayout::aux_columns() const {
   std::vector<std::string> names = {"phi_f", "phi_f_dot", "theta_f", "theta_f_dot"};
   if (q_offset >= 0)
@@ -57,10 +70,48 @@ ClosedLoop::ClosedLoop(const Scenario& scenario)
       plant_(true_vehicle(scenario), scenario.friction),
       actuator_(scenario.actuator, scenario.vehicle),
       controller_(scenario.controller, scenario.vehicle, scenario.friction),
-      sin_yaw_(std::sin(scenario.reference.yaw)),
-      cos_yaw_(std::cos(scenario.reference.yaw)),
+      reference_(make_reference(scenario)),
+      disturbances_(make_disturbances(scenario)),
       analytic_jacobian_(scenario.jacobian == JacobianSource::kAnalytic && analytic_jacobian_covers(scenario)),
-      kernels_(&kernels_for(scenario)) {}
+      kernels_(&kernels_for(scenario)) {
+  // Channels whose disturbances are the same component with the same parameters share one.
+  std::vector<std::size_t> first_of;  // per distinct disturbance: the channel that has it
+  for (std::size_t c = 0; c < disturbances_.size(); ++c) {
+    std::size_t k = 0;
+    while (k < first_of.size() && !same_component(scenario.disturbance[first_of[k]], scenario.disturbance[c])) ++k;
+    if (k == first_of.size()) {
+      first_of.push_back(c);
+      distinct_disturbances_.push_back(disturbances_[c].get());
+    }
+    disturbance_of_channel_[c] = static_cast<std::uint8_t>(k);
+  }
+  // The paper's signals (see closed_loop.hpp).
+  if (const auto* helix = dynamic_cast<const HelixReference*>(reference_.get()); helix && helix->yaw_rate == 0.0) {
+    helix_ = helix;
+    sin_yaw_ = std::sin(helix->yaw);
+    cos_yaw_ = std::cos(helix->yaw);
+  }
+  if (const auto* sine = dynamic_cast<const SinusoidalDisturbance*>(distinct_disturbances_.front());
+      distinct_disturbances_.size() == 1 && sine && sine->phase == 0.0)
+    paper_disturbance_ = sine;
+}
+
+std::vector<double> ClosedLoop::discontinuities(double t0, double t1) const {
+  std::vector<double> times;
+  for (const Disturbance* d : distinct_disturbances_) {
+    const std::vector<double> jumps = d->discontinuities(t0, t1);
+    times.insert(times.end(), jumps.begin(), jumps.end());
+  }
+  std::sort(times.begin(), times.end());
+  times.erase(std::unique(times.begin(), times.end()), times.end());
+  return times;
+}
+
+void ClosedLoop::disturbance(double t, DisturbanceSample& d) const {
+  std::array<double, 6> value;
+  for (std::size_t k = 0; k < distinct_disturbances_.size(); ++k) value[k] = distinct_disturbances_[k]->value(t);
+  for (std::size_t c = 0; c < d.size(); ++c) d[c] = value[disturbance_of_channel_[c]];
+}
 
 std::vector<double> ClosedLoop::initial_state() const {
   std::vector<double> x0(dimension(), 0.0);
@@ -75,14 +126,27 @@ std::vector<double> ClosedLoop::initial_state() const {
 }
 
 ReferenceSample ClosedLoop::reference_and_disturbance(double t, DisturbanceSample* d) const {
+  if (helix_ == nullptr) {  // the components, asked
+    if (d != nullptr) {
+      if (paper_disturbance_ != nullptr)
+        d->fill(paper_disturbance_->value(t));
+      else
+        disturbance(t, *d);
+    }
+    return reference_->sample(t);
+  }
   // sin(w t), cos(w t) once; the paper's disturbance has the reference's frequency, and
   // shares its sine (the same double: the same product and the same sin call).
-  const HelixReference& ref = scenario_.reference;
+  const HelixReference& ref = *helix_;
   const double wt = ref.angular_rate * t;
   const double s = std::sin(wt), c = std::cos(wt);
   if (d != nullptr) {
-    const SinusoidalDisturbance& dist = scenario_.disturbance;
-    *d = dist.frequency == ref.angular_rate ? dist.from_sine(s) : dist.sample(t);
+    if (paper_disturbance_ != nullptr) {
+      const SinusoidalDisturbance& dist = *paper_disturbance_;
+      d->fill(dist.amplitude * (dist.frequency == ref.angular_rate ? s : std::sin(dist.frequency * t)));
+    } else {
+      disturbance(t, *d);
+    }
   }
   return ref.sample(t, s, c, sin_yaw_, cos_yaw_);
 }

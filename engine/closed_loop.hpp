@@ -3,6 +3,7 @@
 // reference + disturbance, composed into an OdeSystem.
 
 #include <array>
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <span>
@@ -17,6 +18,7 @@
 #include "integrators/ode_system.hpp"
 #include "models/actuator.hpp"
 #include "models/quadrotor.hpp"
+#include "models/references/helix.hpp"
 
 namespace quadsim {
 
@@ -102,6 +104,12 @@ class ClosedLoop final : public OdeSystem {
   // Closed-loop initial state: scenario initial state, zero filter, q_j = q0, rotors at hover.
   std::vector<double> initial_state() const;
 
+  // The reference trajectory the controller tracks (the scenario's component).
+  const Reference& reference() const { return *reference_; }
+  // The times in (t0, t1] where a disturbance jumps (a step), in order: the right-hand
+  // side is discontinuous there, and the simulator restarts the integrator at each.
+  std::vector<double> discontinuities(double t0, double t1) const;
+
   const StateLayout& layout() const { return layout_; }
   const Scenario& scenario() const { return scenario_; }
   const BacksteppingSmc& controller() const { return controller_; }
@@ -181,13 +189,28 @@ class ClosedLoop final : public OdeSystem {
   static const Kernels& kernels_for(const Scenario& scenario);
   // The reference at t, and the disturbance into *d unless d is null.
   ReferenceSample reference_and_disturbance(double t, DisturbanceSample* d) const;
+  void disturbance(double t, DisturbanceSample& d) const;
 
   Scenario scenario_;
   StateLayout layout_;
   Quadrotor plant_;
   Actuator actuator_;
   BacksteppingSmc controller_;
-  double sin_yaw_, cos_yaw_;  // of the constant reference yaw psi_d
+  // The scenario's components (models/reference.hpp, models/disturbance.hpp), chosen once.
+  std::shared_ptr<const Reference> reference_;
+  std::array<std::shared_ptr<const Disturbance>, 6> disturbances_;
+  // The channels' distinct disturbances, each evaluated once per call, and which one each
+  // channel takes (the paper's six equal sinusoids are one).
+  std::vector<const Disturbance*> distinct_disturbances_;
+  std::array<std::uint8_t, 6> disturbance_of_channel_{};
+  // The paper's signals, on the path an evaluation waits on (docs/performance.md §12): a
+  // helix with a constant yaw (helix_, with sin_yaw_ and cos_yaw_ of its yaw), and one
+  // sinusoid on all six channels (paper_disturbance_), which shares the helix's sin(w t)
+  // when its frequency is w. Null: the components are asked (Reference::sample,
+  // Disturbance::value).
+  const HelixReference* helix_ = nullptr;
+  const SinusoidalDisturbance* paper_disturbance_ = nullptr;
+  double sin_yaw_ = 0.0, cos_yaw_ = 1.0;
   bool analytic_jacobian_;    // has_jacobian()
   const Kernels* kernels_;    // of this scenario's configuration
 };

@@ -12,7 +12,7 @@ namespace quadsim {
 
 namespace {
 
-double squared_position_error(const HelixReference& reference, double t, std::span<const double> x) {
+double squared_position_error(const Reference& reference, double t, std::span<const double> x) {
   using namespace plant_index;
   const ReferenceSample r = reference.sample(t);
   const double ex = r.x.p - x[kX], ey = r.y.p - x[kY], ez = r.z.p - x[kZ];
@@ -27,14 +27,14 @@ double tilt_deg(std::span<const double> x) {
   return std::acos(c) * 180.0 / std::numbers::pi;
 }
 
-double position_error(const HelixReference& reference, double t, std::span<const double> x) {
+double position_error(const Reference& reference, double t, std::span<const double> x) {
   return std::sqrt(squared_position_error(reference, t, x));
 }
 
 Envelope::Envelope(const Scenario& scenario)
     : tilt_max_deg_(scenario.envelope.tilt_max_deg),
       position_error_max_(scenario.envelope.position_error_max),
-      reference_(scenario.reference) {
+      reference_(make_reference(scenario)) {
   if (tilt_max_deg_ > 0.0) {
     limits_.push_back(Limit::kTilt);
     cos_tilt_max_ = std::cos(tilt_max_deg_ * std::numbers::pi / 180.0);
@@ -48,7 +48,7 @@ void Envelope::values(double t, std::span<const double> x, std::span<double> g) 
     if (limits_[k] == Limit::kTilt)
       g[k] = std::cos(x[kPhi]) * std::cos(x[kTheta]) - cos_tilt_max_;
     else
-      g[k] = position_error_max_ * position_error_max_ - squared_position_error(reference_, t, x);
+      g[k] = position_error_max_ * position_error_max_ - squared_position_error(*reference_, t, x);
   }
 }
 
@@ -59,7 +59,7 @@ RunStatus Envelope::stopped(std::size_t k, double t, std::span<const double> x) 
                         tilt_max_deg_, t)};
   return {RunStatus::Code::kEnvelope, t,
           fmt::format("ENVELOPE: position error {:.4g} m reached envelope.position_error_max = {:g} at t = {:.9g} s",
-                      position_error(reference_, t, x), position_error_max_, t)};
+                      position_error(*reference_, t, x), position_error_max_, t)};
 }
 
 std::optional<RunStatus> Envelope::violation(double t, std::span<const double> x) const {

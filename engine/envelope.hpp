@@ -35,12 +35,12 @@ class Envelope final : public StopFunctions {
   double cos_tilt_max_ = -1.0;
   double tilt_max_deg_ = 0.0;
   double position_error_max_ = 0.0;  // m
-  HelixReference reference_;
+  std::shared_ptr<const Reference> reference_;
 };
 
 // Tilt of the body z axis from the vertical (deg) and the 3-D position error (m) of a
 // plant state against the reference at t.
 double tilt_deg(std::span<const double> x);
-double position_error(const HelixReference& reference, double t, std::span<const double> x);
+double position_error(const Reference& reference, double t, std::span<const double> x);
 
 }  // namespace quadsim

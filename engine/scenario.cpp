@@ -1,6 +1,7 @@
 #include "engine/scenario.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <cmath>
@@ -9,6 +10,8 @@
 #include "engine/closed_loop.hpp"
 #include "engine/scenario_keys.hpp"
 #include "integrators/registry.hpp"
+#include "models/disturbance.hpp"
+#include "models/reference.hpp"
 
 namespace quadsim {
 
@@ -89,22 +92,61 @@ void check_output_size(const Scenario& s, bool record_steps) {
       e.bytes, s.max_output_bytes));
 }
 
-void validate(const Scenario& s) {
-  // Per-key checks, for scenarios built in code.
-  Scenario copy = s;
-  for (const auto& key : scenario_keys()) {
-    FieldRef ref = key.field(copy);
-    if (auto d = std::get_if<double*>(&ref)) check_value(key, **d, "");
-    if (auto l = std::get_if<long*>(&ref)) check_value(key, **l, "");
-    if (auto a = std::get_if<std::span<double>>(&ref))
-      for (std::size_t i = 0; i < a->size(); ++i) check_element(key, i, (*a)[i], "");
-    if (auto e = std::get_if<EnumField>(&ref)) {
-      if (e->get() >= e->names.size()) {
-        std::string valid;
-        for (const auto& name : e->names) valid += (valid.empty() ? "" : ", ") + name;
-        throw ConfigError(fmt::format("{}: not a valid value; valid values: {}", key.full_name(), valid));
-      }
+std::shared_ptr<const Reference> make_reference(const Scenario& s) {
+  const ReferenceInfo* info = reference_registry().find(s.reference.kind);
+  if (info == nullptr)
+    throw ConfigError(fmt::format("reference.kind = \"{}\": not a registered reference; valid values: {}",
+                                  s.reference.kind, fmt::join(reference_registry().names(), ", ")));
+  try {
+    return info->make(s.reference.parameters(*info, "reference." + info->name + "."));
+  } catch (const ConfigError&) {
+    throw;
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(e.what());
+  }
+}
+
+std::array<std::shared_ptr<const Disturbance>, 6> make_disturbances(const Scenario& s) {
+  std::array<std::shared_ptr<const Disturbance>, 6> out;
+  for (std::size_t c = 0; c < out.size(); ++c) {
+    const std::string channel(kDisturbanceChannels[c]);
+    const ComponentChoice& choice = s.disturbance[c];
+    const DisturbanceInfo* info = disturbance_registry().find(choice.kind);
+    if (info == nullptr)
+      throw ConfigError(fmt::format("disturbance.{}.kind = \"{}\": not a registered disturbance; valid values: {}",
+                                    channel, choice.kind, fmt::join(disturbance_registry().names(), ", ")));
+    try {
+      out[c] = info->make(choice.parameters(*info, "disturbance." + channel + "." + info->name + "."));
+    } catch (const ConfigError&) {
+      throw;
+    } catch (const std::invalid_argument& e) {
+      throw ConfigError(e.what());
     }
+  }
+  return out;
+}
+
+std::array<double, 2> metrics_window(const Scenario& s) {
+  if (s.metrics_window.size() == 2) return {s.metrics_window[0], s.metrics_window[1]};
+  return {0.5 * s.t_final, s.t_final};
+}
+
+void validate(const Scenario& s) {
+  // Per-key checks, for scenarios built in code: every key the scenario's configuration has.
+  for (const ScenarioKey& key : scenario_keys())
+    if (key.written(s)) check_key_value(key, key.get(s));
+  // The components: known kinds, parameters that go together.
+  make_reference(s);
+  make_disturbances(s);
+  if (!s.metrics_window.empty()) {
+    const std::vector<double>& w = s.metrics_window;
+    if (w.size() != 2)
+      throw ConfigError(fmt::format("metrics.window: {} values; expected [t_a, t_b], or [] for the second half of "
+                                    "the run",
+                                    w.size()));
+    if (!(w[0] >= 0.0 && w[0] < w[1] && w[1] <= s.t_final))
+      throw ConfigError(fmt::format("metrics.window = [{}, {}]: expected 0 <= t_a < t_b <= scenario.t_final = {}",
+                                    format_double(w[0]), format_double(w[1]), format_double(s.t_final)));
   }
   // Relations between keys.
   if (s.output_dt > s.t_final)

@@ -4,7 +4,9 @@
 // every front end.
 
 #include <array>
+#include <memory>
 #include <stdexcept>
+#include <vector>
 #include <string>
 #include <string_view>
 
@@ -15,6 +17,7 @@
 #include "models/quadrotor.hpp"
 #include "models/quadrotor_params.hpp"
 #include "models/reference.hpp"
+#include "models/component.hpp"
 
 namespace quadsim {
 
@@ -40,14 +43,30 @@ struct ModelUncertainty {
   double Jz_scale = 1.0;
 };
 
+// The paper's disturbance on every channel (docs/model.md §5.2): the sinusoid with its
+// registry defaults, d = 2 sin(t).
+inline std::array<ComponentChoice, 6> paper_disturbances() {
+  std::array<ComponentChoice, 6> d;
+  for (ComponentChoice& c : d) c.kind = "sinusoid";
+  return d;
+}
+
 struct Scenario {
   QuadrotorParams vehicle;
   Friction friction = Friction::kSquared;
   ActuatorParams actuator;
   SmcParams controller;
-  HelixReference reference;
-  SinusoidalDisturbance disturbance;
+  // The reference trajectory (docs/model.md §5.1), from reference_registry(): the helix
+  // with its defaults is the paper's.
+  ComponentChoice reference{"helix", {}};
+  // The disturbance of each acceleration channel, order phi, theta, psi, x, y, z
+  // (docs/model.md §5.2), from disturbance_registry().
+  std::array<ComponentChoice, 6> disturbance = paper_disturbances();
   PlantState initial_state{};  // all zero in the paper scenario
+
+  // The metrics' window [t_a, t_b] (docs/model.md §10): empty, the second half of the run
+  // ([10, 20] s for the paper's 20 s); else two times within [0, t_final].
+  std::vector<double> metrics_window;
 
   double t_final = 20.0;    // s
   double output_dt = 0.01;  // s (2001 samples on [0, 20])
@@ -69,6 +88,14 @@ struct Scenario {
 
 // The vehicle the plant integrates: `vehicle` with the uncertainty scales applied.
 QuadrotorParams true_vehicle(const Scenario& scenario);
+
+// The reference and the six disturbances the scenario chose, built from their registries.
+// Throws ConfigError for an unknown kind or parameters that do not go together.
+std::shared_ptr<const Reference> make_reference(const Scenario& scenario);
+std::array<std::shared_ptr<const Disturbance>, 6> make_disturbances(const Scenario& scenario);
+
+// The metrics window in effect: scenario.metrics_window, or [t_final / 2, t_final].
+std::array<double, 2> metrics_window(const Scenario& scenario);
 
 // The paper scenario (the defaults above), for one reaching law.
 Scenario paper_scenario(ReachingLaw law = ReachingLaw::kNominal);

@@ -1,5 +1,5 @@
 #pragma once
-// The simulator loop (docs/model.md §8.2): one loop over a stepping integrator session
+// The simulator loop (docs/model.md §8.4): one loop over a stepping integrator session
 // that owns the output grid, the step budget, the deadline and the run's status. What a
 // scenario adds to a plain integration comes in as hooks of this loop: the sampled-data
 // controller acts at its sample instants (engine/sampled/), event-mode switching at the

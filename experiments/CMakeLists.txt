@@ -1,22 +1,10 @@
 # Experiment binaries: thin mains over the engine (built to build/bin/).
 
-# What the binaries share: configuration (TOML), reporting, plotting, exit codes.
-quadsim_library(cli common/config.cpp common/reporting.cpp common/plotting.cpp common/sweep_config.cpp common/interrupts.cpp
-  common/progress.cpp common/allocator.cpp)
-target_link_libraries(quadsim_cli PUBLIC quadsim::engine quadsim::io quadsim::analysis CLI11::CLI11
+# What the binaries share: reporting, plotting, exit codes, their common options.
+quadsim_library(cli common/reporting.cpp common/plotting.cpp common/interrupts.cpp common/progress.cpp
+  common/allocator.cpp)
+target_link_libraries(quadsim_cli PUBLIC quadsim::config quadsim::engine quadsim::io quadsim::analysis CLI11::CLI11
   PRIVATE ${QUADSIM_FMT})
-if(QUADSIM_STATIC_RUNTIME_ACTIVE)
-  # toml++'s parser is compiled once, here (TOML_HEADER_ONLY=0 for every user of its
-  # headers), instead of being loaded from libtomlplusplus.so, which needs the shared
-  # libstdc++ (docs/performance.md §5).
-  target_sources(quadsim_cli PRIVATE common/toml_implementation.cpp)
-  target_compile_definitions(quadsim_cli PUBLIC TOML_HEADER_ONLY=0)
-else()
-  # Sanitizer and fuzzing builds keep Debian's release build of the library: its parser
-  # reaches points it marks unreachable on some invalid input, which an instrumented copy
-  # of it would report as undefined behaviour of ours.
-  target_link_libraries(quadsim_cli PUBLIC tomlplusplus::tomlplusplus)
-endif()
 # Binaries find their plotting scripts next to them when installed (PREFIX/bin ->
 # PREFIX/share/quadsim/scripts), else in the source tree they were built from.
 target_compile_definitions(quadsim_cli PRIVATE QUADSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

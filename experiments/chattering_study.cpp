@@ -30,7 +30,7 @@
 #include <vector>
 
 #include "analysis/chattering_study.hpp"
-#include "experiments/common/config.hpp"
+#include "config/toml.hpp"
 #include "experiments/common/plotting.hpp"
 #include "experiments/common/reporting.hpp"
 #include "integrators/registry.hpp"
@@ -200,7 +200,7 @@ void print_markdown(const std::vector<CellSummary>& cells) {
 
 // ---- Levant's accuracy orders ------------------------------------------------------
 
-int accuracy_orders(const LoadedConfig& base, bool quick, unsigned threads, const std::filesystem::path& out,
+int accuracy_orders(const config::LoadedConfig& base, bool quick, unsigned threads, const std::filesystem::path& out,
                     bool overwrite, int compression, const std::string& figures, bool plots) {
   const std::vector<double> periods = quick ? quick_accuracy_periods() : accuracy_periods();
   const std::vector<ReachingLaw> laws = {ReachingLaw::kNominal, ReachingLaw::kSuperTwisting};
@@ -338,7 +338,7 @@ int main(int argc, char** argv) {
     if (!config_path.empty()) file = config_path;
     Scenario start;
     if (quick && !orders) start.t_final = 4.0;
-    const LoadedConfig base = load_config(file, overrides, start);
+    const config::LoadedConfig base = config::load_config(file, overrides, start);
     const std::filesystem::path out(out_path);
     const std::string figures = figures_dir.empty() ? (out.parent_path() / "figures").string() : figures_dir;
     if (orders) return accuracy_orders(base, quick, threads, out, overwrite, compression, figures, !no_plots);
@@ -365,12 +365,12 @@ int main(int argc, char** argv) {
     if (!no_plots) check_output_folder(figures);
 
     // The references (one per law and reference treatment), then the cells.
-    std::vector<Reference> references;
+    std::vector<ReferenceRun> references;
     std::map<std::string, std::size_t> reference_index;
     std::vector<Cell> cells;
     for (const ReachingLaw law : laws)
       for (const Treatment& t : treatments) {
-        Reference ref = reference_for(scenario, law, t);
+        ReferenceRun ref = reference_for(scenario, law, t);
         const auto [it, fresh] = reference_index.emplace(ref.name, references.size());
         if (fresh) references.push_back(std::move(ref));
         for (const IntegratorSetting& s : settings) cells.push_back({law, t, s, it->second});

@@ -30,7 +30,7 @@
 #include <string>
 #include <vector>
 
-#include "experiments/common/config.hpp"
+#include "config/toml.hpp"
 #include "experiments/common/plotting.hpp"
 #include "experiments/common/progress.hpp"
 #include "experiments/common/reporting.hpp"
@@ -209,7 +209,7 @@ int main(int argc, char** argv) {
   return run_main(app, argc, argv, "integrator_study", [&] {
     std::optional<std::filesystem::path> file;
     if (!config_path.empty()) file = config_path;
-    const LoadedConfig base = load_config(file, overrides);
+    const config::LoadedConfig base = config::load_config(file, overrides);
     const std::vector<Setting> settings = sweep_settings(integrators, rtols, rk4_steps, base.scenario.t_final);
     if (!(std::isfinite(reference_rtol) && reference_rtol > 0.0 && reference_rtol < 1.0))
       throw ConfigError(fmt::format("--reference-rtol {}: expected a finite tolerance with 0 < rtol < 1", reference_rtol));

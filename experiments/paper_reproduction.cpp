@@ -6,7 +6,7 @@
 
 #include <iostream>
 
-#include "experiments/common/config.hpp"
+#include "config/toml.hpp"
 #include "experiments/common/plotting.hpp"
 #include "experiments/common/progress.hpp"
 #include "experiments/common/reporting.hpp"
@@ -87,7 +87,7 @@ int main(int argc, char** argv) {
   return run_main(app, argc, argv, "paper_reproduction", [&] {
     std::optional<std::filesystem::path> file;
     if (!config_path.empty()) file = config_path;
-    const LoadedConfig base = load_config(file, overrides);
+    const config::LoadedConfig base = config::load_config(file, overrides);
     const std::filesystem::path out(out_path);
     const std::filesystem::path figures =
         figures_dir.empty() ? out.parent_path() / "figures" : std::filesystem::path(figures_dir);

@@ -5,7 +5,7 @@
 
 #include <iostream>
 
-#include "experiments/common/config.hpp"
+#include "config/toml.hpp"
 #include "experiments/common/progress.hpp"
 #include "experiments/common/reporting.hpp"
 #include "io/run_schema.hpp"
@@ -37,14 +37,14 @@ int main(int argc, char** argv) {
   app.add_flag("-q,--quiet", quiet, "print nothing but errors (a run that fails still gets one line on stderr)");
   return run_main(app, argc, argv, "simulate", [&] {
     if (list_keys) {
-      for (const auto& k : config_keys())
+      for (const auto& k : config::config_keys())
         fmt::print("{:<32} {:<24} default {:<22} {}\n", k.name, k.type, k.default_value, k.doc);
       return kExitOk;
     }
     if (out_path.empty()) throw ConfigError("--out FILE.h5 is required");
     std::optional<std::filesystem::path> file;
     if (!config_path.empty()) file = config_path;
-    const LoadedConfig cfg = load_config(file, overrides);
+    const config::LoadedConfig cfg = config::load_config(file, overrides);
     check_output_size(cfg.scenario, record_steps);
     check_output(out_path, overwrite);
 

@@ -10,7 +10,7 @@
 #include <thread>
 
 #include "experiments/common/reporting.hpp"
-#include "experiments/common/sweep_config.hpp"
+#include "config/sweep.hpp"
 #include "experiments/sweep/runner.hpp"
 #include "experiments/sweep/sweep_job.hpp"
 #ifdef QUADSIM_WITH_MPI
@@ -61,7 +61,7 @@ int main(int argc, char** argv) {
     options.threads = threads != 0 ? threads : cores;
 #endif
     check_output(options);
-    const SweepJob job = make_sweep_job(load_sweep_file(spec_path, overrides));
+    const SweepJob job = make_sweep_job(config::load_sweep_file(spec_path, overrides));
     install_stop_handlers();
 #ifdef QUADSIM_WITH_MPI
     if (mpi.size() > 1) {

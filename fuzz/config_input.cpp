@@ -4,7 +4,8 @@
 #include <cstdio>
 #include <cstdlib>
 
-#include "experiments/common/config.hpp"
+#include "config/attributes.hpp"
+#include "config/toml.hpp"
 
 namespace quadsim::fuzz {
 
@@ -38,16 +39,16 @@ ConfigInput split_input(std::string_view bytes) {
 
 bool check_config_input(std::string_view bytes) {
   const ConfigInput input = split_input(bytes);
-  cli::LoadedConfig cfg;
+  config::LoadedConfig cfg;
   try {
-    cfg = cli::load_config_text(input.file_text, "fuzz.toml", input.overrides);
+    cfg = config::load_config_text(input.file_text, "fuzz.toml", input.overrides);
   } catch (const ConfigError&) {
     return false;
   }
   // What was accepted is a configuration the binaries can run and write back.
-  cli::LoadedConfig again;
+  config::LoadedConfig again;
   try {
-    again = cli::load_config_text(cfg.effective_text, "effective.toml", {});
+    again = config::load_config_text(cfg.effective_text, "effective.toml", {});
   } catch (const ConfigError& e) {
     bug("the effective configuration of an accepted input is refused", std::string(e.what()) + "\n" + cfg.effective_text);
   }
@@ -56,7 +57,7 @@ bool check_config_input(std::string_view bytes) {
   const OutputEstimate estimate = estimated_output(cfg.scenario, true);
   if (!(std::isfinite(estimate.bytes) && estimate.bytes > 0.0) || step_budget(cfg.scenario) <= 0)
     bug("an accepted configuration has no finite size or budget", cfg.effective_text);
-  (void)cli::scenario_attributes(cfg.scenario);
+  (void)config::scenario_attributes(cfg.scenario);
   return true;
 }
 

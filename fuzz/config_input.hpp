@@ -18,7 +18,7 @@ struct ConfigInput {
 };
 ConfigInput split_input(std::string_view bytes);
 
-// Loads the input as the binaries do (cli::load_config_text). Returns true when it
+// Loads the input as the binaries do (config::load_config_text). Returns true when it
 // loads, false when it is refused with a ConfigError. Any other exception propagates,
 // and a loaded configuration that does not survive its own round trip (the effective
 // text loads back to the same text, the output estimate is finite) aborts: both are

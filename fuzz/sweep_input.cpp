@@ -9,7 +9,7 @@
 
 #include "engine/scenario.hpp"
 #include "engine/sweep/sweep_spec.hpp"
-#include "experiments/common/sweep_config.hpp"
+#include "config/sweep.hpp"
 #include "fuzz/config_input.hpp"
 
 namespace quadsim::fuzz {
@@ -55,9 +55,9 @@ bool check_sweep_input(std::string_view bytes) {
   const ConfigInput input = split_input(bytes);
   const std::string text = input.file_text.value_or("");
   if (runs_asked(text) > kMaxFuzzedRuns) return false;
-  cli::SweepConfig cfg;
+  config::SweepConfig cfg;
   try {
-    cfg = cli::load_sweep_config(text, "fuzz.toml", input.overrides);
+    cfg = config::load_sweep_config(text, "fuzz.toml", input.overrides);
   } catch (const ConfigError&) {
     return false;
   }

@@ -13,7 +13,7 @@ namespace quadsim::fuzz {
 // report as a hang for a few-byte input such as samples = 100000000.
 inline constexpr double kMaxFuzzedRuns = 10000;
 
-// Loads the input as the sweep binary does (cli::load_sweep_config). Returns true when
+// Loads the input as the sweep binary does (config::load_sweep_config). Returns true when
 // it loads, false when it is refused with a ConfigError (or has too many runs to
 // check). Any other exception propagates, and an accepted specification whose runs do
 // not expand into valid scenarios, or whose description is empty, aborts.

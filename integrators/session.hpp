@@ -1,5 +1,5 @@
 #pragma once
-// A stepping integrator (docs/model.md §8.2): begun at (t0, x0), advanced to one boundary
+// A stepping integrator (docs/model.md §8.4): begun at (t0, x0), advanced to one boundary
 // after another, stopped at root-function crossings, restarted with reset(t, x) at a
 // discontinuity (a sample of a digital controller, a switching event) without being
 // built again. Every accepted step goes to a StepObserver with its interpolant, so that
@@ -133,7 +133,7 @@ class IntegratorSession {
   // scale unchanged, and the error test still rejects a step too long for the restart).
   // kKeepStep applies to the one-step methods (rk45; rk4's step is h anyway). CVODE
   // restarts at order 1, whatever it was before, and there its own estimate suits
-  // better than the step of a higher order (docs/model.md §8.2): it estimates again.
+  // better than the step of a higher order (docs/model.md §8.4): it estimates again.
   enum class Restart { kEstimate, kKeepStep };
   // Throws std::invalid_argument for a state of the wrong size or not finite.
   void reset(double t, std::span<const double> x, Restart restart = Restart::kEstimate);

@@ -810,6 +810,25 @@ std::vector<double> Hdf5Reader::double_array_attribute(const std::string& object
                               impl_->where(object_path));
 }
 
+std::optional<AttributeValue> Hdf5Reader::attribute(const std::string& object_path, const std::string& name) const {
+  if (!has_attribute(object_path, name)) return std::nullopt;
+  const ObjectHandle object = impl_->open(object_path);
+  const std::string where = fmt::format("{} attribute '{}'", impl_->where(object_path), name);
+  H5T_class_t type_class = H5T_NO_CLASS;
+  bool scalar = false;
+  {
+    const AttributeHandle attr = open_attribute(object.get(), name, where);
+    const TypeHandle file_type(check_id(H5Aget_type(attr.get()), "H5Aget_type", where));
+    type_class = H5Tget_class(file_type.get());
+    const DataspaceHandle space(check_id(H5Aget_space(attr.get()), "H5Aget_space", where));
+    scalar = H5Sget_simple_extent_type(space.get()) == H5S_SCALAR;
+  }
+  if (type_class == H5T_STRING) return read_string(object.get(), name, impl_->where(object_path));
+  if (type_class == H5T_INTEGER && scalar) return read_one_long(object.get(), name, impl_->where(object_path));
+  if (type_class == H5T_FLOAT && scalar) return read_one_double(object.get(), name, impl_->where(object_path));
+  return read_numbers<double>(object.get(), name, H5T_NATIVE_DOUBLE, false, impl_->where(object_path));
+}
+
 std::vector<std::string> read_group_members(const fs::path& file, const std::string& group_path) {
   return Hdf5Reader(file).members(group_path);
 }

@@ -16,6 +16,7 @@
 #include <cstddef>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <span>
 #include <stdexcept>
 #include <string>
@@ -154,6 +155,9 @@ class Hdf5Reader {
   long long_attribute(const std::string& object_path, const std::string& name) const;
   // A 1-D numeric attribute (empty for a null dataspace).
   std::vector<double> double_array_attribute(const std::string& object_path, const std::string& name) const;
+  // Any attribute as the writer's value types: a string, an integer (scalar), a number
+  // (scalar), or an array of numbers (1-D or a null dataspace); nullopt when absent.
+  std::optional<AttributeValue> attribute(const std::string& object_path, const std::string& name) const;
 
  private:
   struct Impl;

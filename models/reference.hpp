@@ -1,8 +1,12 @@
 #pragma once
 // The desired trajectory the controller tracks (docs/model.md §5): x, y, z and yaw,
-// each with its first and second time derivative.
+// each with its first and second time derivative (the controller takes no more), from a
+// reference chosen by name in the reference registry (docs/extending.md §2).
 
 #include <cmath>
+#include <memory>
+
+#include "models/component.hpp"
 
 namespace quadsim {
 
@@ -18,29 +22,24 @@ struct ReferenceSample {
   double sin_psi = 0.0, cos_psi = 1.0;
 };
 
-// The helix of the paper scenario (docs/model.md §5), derivatives analytic:
-//   x_d = radius sin(w t),  y_d = radius cos(w t),  z_d = climb_rate t,  psi_d = yaw.
-struct HelixReference {
-  double radius = 1.0;        // m
-  double angular_rate = 1.0;  // w (rad/s)
-  double climb_rate = 0.1;    // m/s
-  double yaw = 0.0;           // rad
-
-  ReferenceSample sample(double t) const { return sample(t, std::sin(angular_rate * t), std::cos(angular_rate * t),
-                                                         std::sin(yaw), std::cos(yaw)); }
-  // The same from sin(w t), cos(w t), sin(yaw), cos(yaw) the caller has already (the
-  // closed loop shares sin(w t) with the disturbance and keeps yaw's constant).
-  ReferenceSample sample(double t, double sin_wt, double cos_wt, double sin_yaw, double cos_yaw) const {
-    const double w = angular_rate, r = radius, s = sin_wt, c = cos_wt;
-    ReferenceSample ref;
-    ref.x = {r * s, r * w * c, -r * w * w * s};
-    ref.y = {r * c, -r * w * s, -r * w * w * c};
-    ref.z = {climb_rate * t, climb_rate, 0.0};
-    ref.psi = {yaw, 0.0, 0.0};
-    ref.sin_psi = sin_yaw;
-    ref.cos_psi = cos_yaw;
-    return ref;
-  }
+// A reference trajectory: a pure function of t, shared by the threads of a run.
+class Reference {
+ public:
+  virtual ~Reference() = default;
+  virtual ReferenceSample sample(double t) const = 0;
 };
+
+using ReferenceInfo = ComponentInfo<Reference>;
+// Every reference (docs/model.md §5.1): helix (the default), hover, lemniscate, waypoints,
+// table, and those added by add().
+ComponentRegistry<Reference>& reference_registry();
+
+// A yaw that varies linearly, psi_d = yaw + yaw_rate t: the yaw of the analytic references.
+inline AxisReference linear_yaw(double yaw, double yaw_rate, double t) { return {yaw + yaw_rate * t, yaw_rate, 0.0}; }
+// The sample's sin and cos of psi_d from its psi.
+inline void set_yaw_trig(ReferenceSample& r) {
+  r.sin_psi = std::sin(r.psi.p);
+  r.cos_psi = std::cos(r.psi.p);
+}
 
 }  // namespace quadsim

@@ -30,9 +30,11 @@
 #include "engine/scenario.hpp"
 #include "engine/scenario_keys.hpp"
 #include "engine/simulation.hpp"
-#include "experiments/common/config.hpp"
+#include "config/attributes.hpp"
+#include "config/sweep.hpp"
+#include "config/tables.hpp"
+#include "config/toml.hpp"
 #include "experiments/common/reporting.hpp"
-#include "experiments/common/sweep_config.hpp"
 #include "experiments/sweep/runner.hpp"
 #include "experiments/sweep/sweep_job.hpp"
 #include "io/hdf5_file.hpp"
@@ -77,15 +79,38 @@ std::string toml_key(const std::string& key) {
 
 std::string repr_of(py::handle value) { return py::repr(value).cast<std::string>(); }
 
+constexpr int kMaxValueDepth = 64;  // arrays in arrays in ...; a key needs at most 1
+
+// Tracks the containers being walked (cycles) and the depth.
+struct Walk {
+  std::vector<PyObject*> open;
+  void enter(py::handle container, const std::string& key) {
+    if (std::find(open.begin(), open.end(), container.ptr()) != open.end())
+      throw ConfigError(fmt::format("{}: the value contains itself (a cyclic {})", key.empty() ? "configuration" : key,
+                                    Py_TYPE(container.ptr())->tp_name));
+    if (open.size() >= kMaxValueDepth)
+      throw ConfigError(fmt::format("{}: nested more than {} levels deep", key.empty() ? "configuration" : key,
+                                    kMaxValueDepth));
+    open.push_back(container.ptr());
+  }
+  void leave() { open.pop_back(); }
+};
+
 // A Python value as the TOML literal the command line would be given: numbers, strings,
-// booleans, lists (and numpy arrays and scalars). The value is then checked by the same
-// code as a file's.
-std::string toml_literal(py::handle value, const std::string& key) {
+// booleans, lists, inline tables (and numpy arrays and scalars), for a sweep
+// specification given as a dict (its reader is the sweep binary's TOML reader,
+// config/sweep.hpp). The value is then checked by the same code as a file's.
+std::string toml_literal(py::handle value, const std::string& key, Walk& walk) {
   PyObject* o = value.ptr();
   const std::string type = Py_TYPE(o)->tp_name;
   if (PyBool_Check(o) || type == "numpy.bool_") return PyObject_IsTrue(o) ? "true" : "false";
   if (PyUnicode_Check(o)) return toml_string(value.cast<std::string>());
-  if (py::isinstance<py::array>(value)) return toml_literal(value.attr("tolist")(), key);
+  if (py::isinstance<py::array>(value)) {
+    walk.enter(value, key);
+    std::string out = toml_literal(value.attr("tolist")(), key, walk);
+    walk.leave();
+    return out;
+  }
   if (PyIndex_Check(o)) {
     const auto index = py::reinterpret_steal<py::object>(PyNumber_Index(o));
     if (!index) throw py::error_already_set();
@@ -106,20 +131,24 @@ std::string toml_literal(py::handle value, const std::string& key) {
     return format_double(PyFloat_AsDouble(number.ptr()));
   }
   if (PyDict_Check(o)) {
+    walk.enter(value, key);
     std::string out = "{";
     for (auto [k, v] : value.cast<py::dict>()) {
       const std::string name = py::str(k).cast<std::string>();
-      out += (out.size() > 1 ? ", " : " ") + toml_key(name) + " = " + toml_literal(v, key + "." + name);
+      out += (out.size() > 1 ? ", " : " ") + toml_key(name) + " = " + toml_literal(v, key + "." + name, walk);
     }
+    walk.leave();
     return out + (out.size() > 1 ? " }" : "}");
   }
   if ((PyList_Check(o) || PyTuple_Check(o) || PySequence_Check(o)) && !PyBytes_Check(o) && !PyByteArray_Check(o)) {
+    walk.enter(value, key);
     std::string out = "[";
     bool first = true;
     for (auto item : value) {
-      out += (first ? "" : ", ") + toml_literal(item, key);
+      out += (first ? "" : ", ") + toml_literal(item, key, walk);
       first = false;
     }
+    walk.leave();
     return out + "]";
   }
   throw ConfigError(fmt::format("{} = {}: expected a number, a string or a list (a Python {} has no TOML form)", key,
@@ -132,13 +161,6 @@ std::string key_text(py::handle key) {
                                   "\"controller.epsilon\"",
                                   repr_of(key)));
   return key.cast<std::string>();
-}
-
-// "section.key" as a TOML key path; a name without a dot stays one key (a section).
-std::string toml_key_path(const std::string& key) {
-  const auto dot = key.find('.');
-  if (dot == std::string::npos) return toml_key(key);
-  return toml_key(key.substr(0, dot)) + "." + toml_key(key.substr(dot + 1));
 }
 
 // "sweep.grid" as the header of a nested table: every dot separates a level.
@@ -158,6 +180,8 @@ std::string toml_table_path(const std::string& name) {
 // become tables ({"sweep.grid": {...}} the nested table [sweep.grid]), "section.key"
 // entries join their section, dicts inside a section are inline tables.
 std::string dict_to_toml(const py::dict& d) {
+  Walk walk;
+  walk.enter(d, "");
   std::vector<std::pair<std::string, std::vector<std::string>>> sections;
   std::string top;
   auto section_lines = [&sections](const std::string& name) -> std::vector<std::string>& {
@@ -172,13 +196,13 @@ std::string dict_to_toml(const py::dict& d) {
       auto& lines = section_lines(key);
       for (auto [ik, iv] : v.cast<py::dict>()) {
         const std::string name = key_text(ik);
-        lines.push_back(toml_key(name) + " = " + toml_literal(iv, key + "." + name));
+        lines.push_back(toml_key(name) + " = " + toml_literal(iv, key + "." + name, walk));
       }
     } else if (dot != std::string::npos) {
       section_lines(key.substr(0, dot))
-          .push_back(toml_key(key.substr(dot + 1)) + " = " + toml_literal(v, key));
+          .push_back(toml_key(key.substr(dot + 1)) + " = " + toml_literal(v, key, walk));
     } else {
-      top += toml_key(key) + " = " + toml_literal(v, key) + "\n";  // not a table: reported as such
+      top += toml_key(key) + " = " + toml_literal(v, key, walk) + "\n";  // not a table: reported as such
     }
   }
   std::string text = top;
@@ -189,14 +213,93 @@ std::string dict_to_toml(const py::dict& d) {
   return text;
 }
 
+// ---- Python objects as configuration values: the configuration layer's Python back end.
+// A value becomes a config::InputValue directly (no TOML text in between) and is set
+// through the key table with the checks and messages of every front end
+// (config/value.hpp). Nested containers are walked with a depth limit and a check for
+// cycles, so that no input can exhaust the C++ stack.
+
+config::InputValue input_of(py::handle value, const std::string& key, Walk& walk) {
+  using config::InputValue;
+  PyObject* o = value.ptr();
+  const std::string type = Py_TYPE(o)->tp_name;
+  if (PyBool_Check(o) || type == "numpy.bool_") return InputValue::of(PyObject_IsTrue(o) != 0);
+  if (PyUnicode_Check(o)) return InputValue::of(value.cast<std::string>());
+  if (py::isinstance<py::array>(value)) {
+    walk.enter(value, key);
+    const InputValue v = input_of(value.attr("tolist")(), key, walk);
+    walk.leave();
+    return v;
+  }
+  if (PyIndex_Check(o)) {
+    const auto index = py::reinterpret_steal<py::object>(PyNumber_Index(o));
+    if (!index) throw py::error_already_set();
+    int overflow = 0;
+    const long long v = PyLong_AsLongLongAndOverflow(index.ptr(), &overflow);
+    if (overflow == 0) return InputValue::of(v);
+    const double d = PyLong_AsDouble(index.ptr());  // beyond 64 bits: a number, for the message
+    if (d == -1.0 && PyErr_Occurred()) {
+      PyErr_Clear();
+      return InputValue::of(overflow > 0 ? HUGE_VAL : -HUGE_VAL);
+    }
+    return InputValue::of(d);
+  }
+  if (PyFloat_Check(o) || (Py_TYPE(o)->tp_as_number && Py_TYPE(o)->tp_as_number->nb_float)) {
+    const auto number = py::reinterpret_steal<py::object>(PyNumber_Float(o));
+    if (!number) throw py::error_already_set();
+    return InputValue::of(PyFloat_AsDouble(number.ptr()));
+  }
+  if (PyDict_Check(o)) return InputValue::other(repr_of(value));
+  if ((PyList_Check(o) || PyTuple_Check(o) || PySequence_Check(o)) && !PyBytes_Check(o) && !PyByteArray_Check(o)) {
+    walk.enter(value, key);
+    std::vector<InputValue> items;
+    for (auto item : value) items.push_back(input_of(item, key, walk));
+    walk.leave();
+    return InputValue::of(std::move(items));
+  }
+  return InputValue::other(repr_of(value));
+}
+
+config::InputValue input_of(py::handle value, const std::string& key) {
+  Walk walk;
+  return input_of(value, key, walk);
+}
+
+
+// A dict of settings onto the scenario: {"section": {"key": value}}, "section.key": value,
+// and any nesting of the dotted key's parts ({"reference": {"waypoints": {"times": [...]}}}).
+// Each setting is recorded in `record` ("key = value" lines: the configuration_source).
+void apply_dict(Scenario& scenario, const py::dict& d, const std::string& prefix, Walk& walk, std::string& record) {
+  walk.enter(d, prefix);
+  for (auto [k, v] : d) {
+    const std::string part = key_text(k);
+    const std::string name = prefix.empty() ? part : prefix + "." + part;
+    if (PyDict_Check(v.ptr()) && find_scenario_key(name) == nullptr) {
+      if (prefix.empty()) config::check_section(part, "");
+      apply_dict(scenario, v.cast<py::dict>(), name, walk, record);
+      continue;
+    }
+    if (prefix.empty() && name.find('.') == std::string::npos) {
+      config::check_section(name, "");
+      throw ConfigError(fmt::format("'{}' must be a table [{}]", name, name));
+    }
+    const KeyPath path = config::find_key(name, "");
+    const config::InputValue value = input_of(v, name, walk);
+    config::set_value(scenario, path, value, "");
+    record += name + " = " + config::render(value) + "\n";
+  }
+  walk.leave();
+}
+
 Config config_from_file(const std::filesystem::path& path) {
-  const cli::LoadedConfig loaded = cli::load_config(path, {});
+  const config::LoadedConfig loaded = config::load_config(path, {});
   return {loaded.scenario, loaded.source_text};
 }
 
 Config config_from_toml(const std::string& text) {
   Config c;
-  cli::apply_config_text(c.scenario, text, "<string>");
+  config::apply_config_text(c.scenario, text, "<string>");
+  config::read_table_files(c.scenario, {});
   validate(c.scenario);
   c.source = text;
   return c;
@@ -204,50 +307,74 @@ Config config_from_toml(const std::string& text) {
 
 Config config_from_dict(const py::dict& d) {
   Config c;
-  const std::string text = dict_to_toml(d);
-  cli::apply_config_text(c.scenario, text, "");
+  Walk walk;
+  apply_dict(c.scenario, d, "", walk, c.source);
+  config::read_table_files(c.scenario, {});
   validate(c.scenario);
-  c.source = text;
   return c;
 }
 
 void config_set(Config& c, const std::string& key, py::handle value) {
-  const std::string literal = toml_literal(value, key);
+  const KeyPath path = config::find_key(key, "");
+  const config::InputValue v = input_of(value, key);
   Scenario changed = c.scenario;
-  cli::apply_config_text(changed, toml_key_path(key) + " = " + literal + "\n", "");
-  c.scenario = changed;
-  c.source += (c.source.empty() || c.source.back() == '\n' ? "" : "\n") + fmt::format("# set {} = {}\n", key, literal);
+  config::set_value(changed, path, v, "");
+  c.scenario = std::move(changed);
+  c.source += (c.source.empty() || c.source.back() == '\n' ? "" : "\n") +
+              fmt::format("# set {} = {}\n", key, config::render(v));
 }
 
-const ScenarioKey& key_or_throw(const std::string& key) {
-  const auto dot = key.find('.');
-  const ScenarioKey* k =
-      dot == std::string::npos ? nullptr : find_scenario_key(key.substr(0, dot), key.substr(dot + 1));
-  if (!k) throw py::key_error(fmt::format("unknown configuration key '{}' (quadsim.list_keys() lists them)", key));
-  return *k;
+KeyPath key_or_throw(const std::string& key) {
+  std::optional<KeyPath> path;
+  try {
+    path = parse_key_path(key);
+  } catch (const ConfigError& e) {
+    throw py::key_error(e.what());
+  }
+  if (!path) throw py::key_error(fmt::format("unknown configuration key '{}' (quadsim.list_keys() lists them)", key));
+  return *path;
 }
 
-py::object field_value(const FieldRef& ref) {
-  if (auto d = std::get_if<double*>(&ref)) return py::float_(**d);
-  if (auto l = std::get_if<long*>(&ref)) return py::int_(**l);
-  if (auto e = std::get_if<EnumField>(&ref)) return py::str(e->names.at(e->get()));
+py::object python_value(const KeyValue& v) {
+  if (auto d = std::get_if<double>(&v)) return py::float_(*d);
+  if (auto l = std::get_if<long>(&v)) return py::int_(*l);
+  if (auto s = std::get_if<std::string>(&v)) return py::str(*s);
   py::list out;
-  for (double v : std::get<std::span<double>>(ref)) out.append(v);
+  for (double x : std::get<std::vector<double>>(v)) out.append(x);
   return out;
 }
 
 py::object config_get(const Config& c, const std::string& key) {
-  Scenario copy = c.scenario;
-  return field_value(key_or_throw(key).field(copy));
+  const KeyPath path = key_or_throw(key);
+  const KeyValue v = path.key->get(c.scenario);
+  if (path.element >= 0) return py::float_(std::get<std::vector<double>>(v).at(static_cast<std::size_t>(path.element)));
+  return python_value(v);
 }
 
+// The dict of a dotted name's parts under `root`, made as needed.
+py::dict nested(py::dict root, const std::vector<std::string>& parts) {
+  py::dict d = root;
+  for (const std::string& p : parts) {
+    if (!d.contains(p)) d[py::str(p)] = py::dict();
+    d = d[py::str(p)].cast<py::dict>();
+  }
+  return d;
+}
+
+// Every key of the configuration as a nested dict {section: {key: value}}, a dotted key
+// nested by its parts ({"reference": {"kind": "helix", "helix": {"radius": 1.0}}}).
 py::dict config_to_dict(const Config& c) {
-  Scenario copy = c.scenario;
   py::dict out;
   for (const auto& section : scenario_sections()) {
     py::dict table;
-    for (const auto& k : scenario_keys())
-      if (k.section == section) table[py::str(k.name)] = field_value(k.field(copy));
+    for (const auto& k : scenario_keys()) {
+      if (k.section != section || !k.written(c.scenario)) continue;
+      std::vector<std::string> parts;
+      std::string name = k.name;
+      for (std::size_t dot; (dot = name.find('.')) != std::string::npos; name = name.substr(dot + 1))
+        parts.push_back(name.substr(0, dot));
+      nested(table, parts)[py::str(name)] = python_value(k.get(c.scenario));
+    }
     out[py::str(section)] = table;
   }
   return out;
@@ -255,11 +382,11 @@ py::dict config_to_dict(const Config& c) {
 
 // quadsim.Config({'section.key': value, ...}) with the keys that differ from the defaults.
 std::string config_repr(const Config& c) {
-  Scenario copy = c.scenario, defaults;
+  const Scenario defaults;
   py::dict changed;
   for (const auto& k : scenario_keys())
-    if (format_value(k.field(copy)) != format_value(k.field(defaults)))
-      changed[py::str(k.full_name())] = field_value(k.field(copy));
+    if (k.written(c.scenario) && (!k.written(defaults) || format_value(k.get(c.scenario)) != format_value(k.get(defaults))))
+      changed[py::str(k.full_name())] = python_value(k.get(c.scenario));
   return changed.empty() ? "quadsim.Config()" : "quadsim.Config(" + repr_of(changed) + ")";
 }
 
@@ -453,43 +580,12 @@ void save_runs(const std::filesystem::path& path, const std::vector<std::pair<st
   // The file's configuration is the first run's (docs/results_format.md §5); every run
   // carries its own under its section.key attributes.
   const RunData& first = *runs.front().second;
-  Attributes file_attrs = standard_file_attributes(cli::effective_config_text(first.scenario));
+  Attributes file_attrs = standard_file_attributes(config::effective_config_text(first.scenario));
   file_attrs.emplace_back("configuration_source", first.config_source);
   file_attrs.emplace_back("program", std::string("python"));
   file.set_file_attributes(file_attrs);
   for (const auto& [name, run] : runs) cli::write_run(file, name, run->scenario, run->result);
   file.commit();
-}
-
-// The configuration of a stored run, from its section.key attributes; a key the file
-// does not have (written before the key existed) keeps its default.
-Scenario scenario_from_attributes(const Hdf5Reader& file, const std::string& group) {
-  Scenario s;
-  for (const auto& key : scenario_keys()) {
-    const std::string name = key.full_name();
-    if (!file.has_attribute(group, name)) continue;
-    FieldRef ref = key.field(s);
-    if (auto d = std::get_if<double*>(&ref)) {
-      **d = file.double_attribute(group, name);
-    } else if (auto l = std::get_if<long*>(&ref)) {
-      **l = file.long_attribute(group, name);
-    } else if (auto e = std::get_if<EnumField>(&ref)) {
-      const std::string v = file.string_attribute(group, name);
-      const auto it = std::find(e->names.begin(), e->names.end(), v);
-      if (it == e->names.end())
-        throw ResultsFileError(fmt::format("{}:{}: attribute {} = \"{}\" is not a valid value", file.path().string(),
-                                           group, name, v));
-      e->set(static_cast<std::size_t>(it - e->names.begin()));
-    } else {
-      auto span = std::get<std::span<double>>(ref);
-      const std::vector<double> v = file.double_array_attribute(group, name);
-      if (v.size() != span.size())
-        throw ResultsFileError(fmt::format("{}:{}: attribute {} has {} values, expected {}", file.path().string(),
-                                           group, name, v.size(), span.size()));
-      std::copy(v.begin(), v.end(), span.begin());
-    }
-  }
-  return s;
 }
 
 py::dict load_runs(const std::filesystem::path& path) {
@@ -507,7 +603,7 @@ py::dict load_runs(const std::filesystem::path& path) {
   for (const std::string& name : file.members("/runs")) {
     auto d = std::make_shared<RunData>();
     d->name = name;
-    d->scenario = scenario_from_attributes(file, "/runs/" + name);
+    d->scenario = config::scenario_from_attributes(file, "/runs/" + name);
     d->config_source = source;
     d->result = read_run(path, name);
     out[py::str(name)] = Run{finish(std::move(d))};
@@ -521,7 +617,7 @@ py::dict load_runs(const std::filesystem::path& path) {
 // line break) is read as the binary reads its file, so that messages name it the same way;
 // TOML text is named "<string>"; a dict is turned into TOML and its messages carry no
 // location, as those of Config(dict).
-cli::SweepConfig sweep_config_of(const py::object& spec) {
+config::SweepConfig sweep_config_of(const py::object& spec) {
   std::optional<std::string> path, text;
   std::string origin;
   if (PyDict_Check(spec.ptr())) {
@@ -548,9 +644,9 @@ cli::SweepConfig sweep_config_of(const py::object& spec) {
       throw ConfigError(fmt::format("{}: cannot read the sweep specification (a str without a line break is a file "
                                     "path; TOML text has at least one line break)",
                                     *path));
-    return cli::load_sweep_file(*path, {});
+    return config::load_sweep_file(*path, {});
   }
-  return cli::load_sweep_config(*text, origin, {});
+  return config::load_sweep_config(*text, origin, {});
 }
 
 // What sweep() plugs into the runner: Ctrl-C (Python's signal handlers) stops it, its
@@ -715,11 +811,20 @@ py::object sweep_specification(const py::object& spec, std::optional<long> threa
 
 // ---- pickling (process pools) -----------------------------------------------------------
 
-py::tuple config_state(const Config& c) { return py::make_tuple(cli::effective_config_text(c.scenario), c.source); }
+// A Config pickles as its keys' values ({"section.key": value} of every key its
+// configuration has) and its source, and unpickles through the same setters.
+py::tuple config_state(const Config& c) {
+  py::dict values;
+  for (const ScenarioKey& k : scenario_keys())
+    if (k.written(c.scenario)) values[py::str(k.full_name())] = python_value(k.get(c.scenario));
+  return py::make_tuple(values, c.source);
+}
 
 Config config_from_state(const py::tuple& state) {
   Config c;
-  cli::apply_config_text(c.scenario, state[0].cast<std::string>(), "");
+  Walk walk;
+  std::string record;
+  apply_dict(c.scenario, state[0].cast<py::dict>(), "", walk, record);
   c.source = state[1].cast<std::string>();
   return c;
 }
@@ -813,16 +918,16 @@ ValueError, with the command line's one-line message.)doc";
   m.attr("EVENT_KINDS") = kinds;
   m.attr("STATUS_NAMES") = statuses;
 
-  py::class_<cli::ConfigKeyInfo>(m, "KeyInfo", "One configuration key: name (section.key), type, default, doc.")
-      .def_readonly("name", &cli::ConfigKeyInfo::name, "section.key")
-      .def_readonly("type", &cli::ConfigKeyInfo::type, "float, integer, one of ..., array of N floats")
-      .def_readonly("default", &cli::ConfigKeyInfo::default_value, "the default as TOML text")
-      .def_readonly("doc", &cli::ConfigKeyInfo::doc, "what the key means, with its unit")
-      .def("__repr__", [](const cli::ConfigKeyInfo& k) {
+  py::class_<config::ConfigKeyInfo>(m, "KeyInfo", "One configuration key: name (section.key), type, default, doc.")
+      .def_readonly("name", &config::ConfigKeyInfo::name, "section.key")
+      .def_readonly("type", &config::ConfigKeyInfo::type, "float, integer, one of ..., array of N floats")
+      .def_readonly("default", &config::ConfigKeyInfo::default_value, "the default as TOML text")
+      .def_readonly("doc", &config::ConfigKeyInfo::doc, "what the key means, with its unit")
+      .def("__repr__", [](const config::ConfigKeyInfo& k) {
         return fmt::format("<quadsim.KeyInfo {} ({}, default {})>", k.name, k.type, k.default_value);
       });
 
-  m.def("list_keys", &cli::config_keys,
+  m.def("list_keys", &config::config_keys,
         "Every configuration key in documentation order, as simulate --list-keys prints them.");
 
   py::class_<Config>(m, "Config", R"doc(A scenario configuration: the keys of the command line's TOML files.
@@ -862,7 +967,7 @@ A failed set leaves the configuration unchanged.)doc")
       .def("__setitem__", &config_set, py::arg("key"), py::arg("value"))
       .def("validate", [](const Config& c) { validate(c.scenario); },
            "Raises ConfigError unless every key and every relation between keys is valid.")
-      .def("to_toml", [](const Config& c) { return cli::effective_config_text(c.scenario); },
+      .def("to_toml", [](const Config& c) { return config::effective_config_text(c.scenario); },
            "Every key with its value as TOML text: the configuration attribute of results files.")
       .def("to_dict", &config_to_dict, "Every key as a nested dict {section: {key: value}}.")
       .def_property_readonly("source", [](const Config& c) { return c.source; },
@@ -871,7 +976,7 @@ A failed set leaves the configuration unchanged.)doc")
       .def("__copy__", [](const Config& c) { return c; })
       .def("__deepcopy__", [](const Config& c, py::dict) { return c; }, py::arg("memo"))
       .def("__eq__", [](const Config& a, const Config& b) {
-        return cli::effective_config_text(a.scenario) == cli::effective_config_text(b.scenario);
+        return config::effective_config_text(a.scenario) == config::effective_config_text(b.scenario);
       })
       .def("__repr__", &config_repr)
       .def(py::pickle([](const Config& c) { return config_state(c); },

@@ -44,15 +44,21 @@ TEST(Analysis, TotalVariationOfOneSinePeriodIsFourAmplitudes) {
   EXPECT_NEAR(total_variation(v), 4 * 0.7, 1e-12);
 }
 
-TEST(Analysis, DefaultWindowIsTheSecondHalfOfAShortRun) {
+// The default is the second half of the run, also of a long one (a 1500 s run used to
+// report "tracking on [10, 20] s"); metrics.window sets it.
+TEST(Analysis, DefaultWindowIsTheSecondHalfOfTheRun) {
   Scenario s;
   EXPECT_EQ(default_window(s).t_a, 10.0);
   EXPECT_EQ(default_window(s).t_b, 20.0);
   s.t_final = 100.0;
-  EXPECT_EQ(default_window(s).t_b, 20.0);
+  EXPECT_EQ(default_window(s).t_a, 50.0);
+  EXPECT_EQ(default_window(s).t_b, 100.0);
   s.t_final = 8.0;
   EXPECT_EQ(default_window(s).t_a, 4.0);
   EXPECT_EQ(default_window(s).t_b, 8.0);
+  s.metrics_window = {1.0, 3.5};
+  EXPECT_EQ(default_window(s).t_a, 1.0);
+  EXPECT_EQ(default_window(s).t_b, 3.5);
 }
 
 TEST(OrderFit, RecoversAnExactPowerLaw) {

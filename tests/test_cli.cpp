@@ -13,6 +13,7 @@
 
 #include <array>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 
@@ -20,7 +21,8 @@
 #include "io/provenance.hpp"
 #include "io/run_schema.hpp"
 #include "experiments/common/allocator.hpp"
-#include "experiments/common/config.hpp"
+#include "config/attributes.hpp"
+#include "config/toml.hpp"
 #include "tests/run_comparison.hpp"
 
 namespace quadsim::cli {
@@ -184,19 +186,19 @@ TEST_F(CliTest, EventModeRunWritesEvents) {
 TEST_F(CliTest, ListKeysDocumentsEveryKey) {
   const Output o = run("--list-keys");
   EXPECT_EQ(o.exit_code, 0);
-  for (const auto& key : config_keys()) EXPECT_NE(o.text.find(key.name), std::string::npos) << key.name;
+  for (const auto& key : config::config_keys()) EXPECT_NE(o.text.find(key.name), std::string::npos) << key.name;
 }
 
 // ---- configuration, in process ----------------------------------------------
 
 TEST(Config, ShippedPaperTomlIsTheBuiltInDefault) {
-  const LoadedConfig from_file = load_config(fs::path(QUADSIM_SOURCE_DIR) / "experiments/configs/paper.toml", {});
-  const LoadedConfig defaults = load_config(std::nullopt, {});
+  const config::LoadedConfig from_file = config::load_config(fs::path(QUADSIM_SOURCE_DIR) / "experiments/configs/paper.toml", {});
+  const config::LoadedConfig defaults = config::load_config(std::nullopt, {});
   EXPECT_EQ(from_file.effective_text, defaults.effective_text);
 }
 
 TEST(Config, OverridesApplyInOrderAndRoundTrip) {
-  const LoadedConfig cfg = load_config(std::nullopt, {"integrator.rtol=1e-9", "integrator.rtol = 1e-7",
+  const config::LoadedConfig cfg = config::load_config(std::nullopt, {"integrator.rtol=1e-9", "integrator.rtol = 1e-7",
                                                       "controller.c=[1, 2, 3, 4, 5, 6]", "vehicle.friction=odd",
                                                       "scenario.t_final=3"});
   EXPECT_EQ(cfg.scenario.integrator_options.rtol, 1e-7);
@@ -206,15 +208,21 @@ TEST(Config, OverridesApplyInOrderAndRoundTrip) {
   // The effective text read back gives the same scenario.
   const fs::path p = fs::temp_directory_path() / ("quadsim_roundtrip_" + std::to_string(::getpid()) + ".toml");
   std::ofstream(p) << cfg.effective_text;
-  EXPECT_EQ(load_config(p, {}).effective_text, cfg.effective_text);
+  EXPECT_EQ(config::load_config(p, {}).effective_text, cfg.effective_text);
   fs::remove(p);
 }
 
 TEST(Config, RunAttributesNameEveryKey) {
-  const Attributes attrs = scenario_attributes(Scenario{});
-  const auto keys = config_keys();
-  ASSERT_EQ(attrs.size(), keys.size());
-  for (std::size_t i = 0; i < keys.size(); ++i) EXPECT_EQ(attrs[i].first, keys[i].name);
+  // Every key of the scenario's configuration (the chosen components' parameters among
+  // them), in the table's order; no alias.
+  const Attributes attrs = config::scenario_attributes(Scenario{});
+  std::vector<std::string> written;
+  for (const ScenarioKey& k : scenario_keys())
+    if (k.written(Scenario{})) written.push_back(k.full_name());
+  ASSERT_EQ(attrs.size(), written.size());
+  for (std::size_t i = 0; i < written.size(); ++i) EXPECT_EQ(attrs[i].first, written[i]);
+  for (const auto& key : config::config_keys())
+    if (key.alias) EXPECT_EQ(std::count_if(attrs.begin(), attrs.end(), [&](const auto& a) { return a.first == key.name; }), 0);
   for (const auto& [name, value] : attrs) {
     if (name == "integrator.name") { EXPECT_EQ(std::get<std::string>(value), "cvode_bdf"); }
     if (name == "vehicle.m") { EXPECT_EQ(std::get<double>(value), 0.486); }
@@ -225,10 +233,10 @@ TEST(Config, RunAttributesNameEveryKey) {
 }
 
 TEST(Config, RelationsBetweenKeysAreChecked) {
-  EXPECT_THROW(load_config(std::nullopt, {"scenario.t_final=1", "scenario.output_dt=2"}), ConfigError);
-  EXPECT_THROW(load_config(std::nullopt, {"vehicle.omega_min=500"}), ConfigError);
-  EXPECT_THROW(load_config(std::nullopt, {"controller.tilt_max_deg=95"}), ConfigError);
-  EXPECT_THROW(load_config(std::nullopt, {"badformat"}), ConfigError);
+  EXPECT_THROW(config::load_config(std::nullopt, {"scenario.t_final=1", "scenario.output_dt=2"}), ConfigError);
+  EXPECT_THROW(config::load_config(std::nullopt, {"vehicle.omega_min=500"}), ConfigError);
+  EXPECT_THROW(config::load_config(std::nullopt, {"controller.tilt_max_deg=95"}), ConfigError);
+  EXPECT_THROW(config::load_config(std::nullopt, {"badformat"}), ConfigError);
 }
 
 }  // namespace
@@ -237,27 +245,34 @@ TEST(Config, RelationsBetweenKeysAreChecked) {
 namespace quadsim::cli {
 namespace {
 
-// Every configuration key is documented in the README's configuration table: either
-// in its own row (`section.key`) or in a grouped row whose first cell starts with
-// `section.` and names the key.
+// Every configuration key is documented in the configuration table of
+// docs/configuration.md §5 (the README links it): either in its own row
+// (`section.key`), in a grouped row whose first cell starts with `section.` and names
+// the key, or, for a disturbance channel's key, in the row of `disturbance.<channel>...`.
 TEST(Readme, DocumentsEveryConfigurationKey) {
-  std::ifstream in(std::filesystem::path(QUADSIM_SOURCE_DIR) / "README.md");
+  std::ifstream in(std::filesystem::path(QUADSIM_SOURCE_DIR) / "docs/configuration.md");
   ASSERT_TRUE(in.good());
   std::vector<std::string> first_cells;
   for (std::string line; std::getline(in, line);) {
     if (line.rfind("| `", 0) != 0) continue;
     first_cells.push_back(line.substr(2, line.find(" |", 2) - 2));
   }
-  for (const auto& key : config_keys()) {
+  for (const auto& key : config::config_keys()) {
     const std::string section = key.name.substr(0, key.name.find('.'));
     const std::string short_name = key.name.substr(key.name.find('.') + 1);
+    // disturbance.x.step.value is documented as disturbance.<channel>.step.value.
+    std::string generic = key.name;
+    for (const char* channel : {"phi", "theta", "psi", "x", "y", "z", "all"})
+      if (key.name.rfind(std::string("disturbance.") + channel + ".", 0) == 0)
+        generic = "disturbance.<channel>." + key.name.substr(std::string("disturbance.").size() + std::strlen(channel) + 1);
     bool found = false;
     for (const auto& cell : first_cells) {
       if (cell.find("`" + key.name + "`") != std::string::npos) found = true;
+      if (cell.find("`" + generic + "`") != std::string::npos) found = true;
       if (cell.rfind("`" + section + ".", 0) == 0 && cell.find(", `" + short_name + "`") != std::string::npos)
         found = true;
     }
-    EXPECT_TRUE(found) << key.name << " is not in the README configuration table";
+    EXPECT_TRUE(found) << key.name << " is not in the configuration table of docs/configuration.md";
   }
 }
 

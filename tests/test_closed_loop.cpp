@@ -10,6 +10,7 @@
 #include <memory>
 #include <random>
 
+#include "engine/scenario_keys.hpp"
 #include "engine/closed_loop.hpp"
 #include "engine/simulation.hpp"
 
@@ -108,7 +109,7 @@ TEST(ClosedLoop, EachConfigurationsRightHandSideIsTheGeneralCodeBitForBit) {
 TEST(ClosedLoop, DisturbanceEntersEveryAccelerationChannel) {
   Scenario sc = paper_scenario();
   const ClosedLoop with(sc);
-  sc.disturbance.amplitude = 0.0;
+  set_key(sc, "scenario.disturbance_amplitude", 0.0);
   const ClosedLoop without(sc);
   std::vector<double> x = with.initial_state(), d1(16), d0(16);
   x[plant_index::kPhi] = 0.01;

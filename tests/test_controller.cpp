@@ -6,6 +6,7 @@
 #include <random>
 
 #include "controllers/backstepping_smc.hpp"
+#include "engine/scenario_keys.hpp"
 #include "engine/closed_loop.hpp"
 #include "engine/simulation.hpp"
 
@@ -161,9 +162,9 @@ TEST(Controller, SurfaceDefinitionAndCancellationAtRest) {
   // At hover on a constant reference the controller must command U1 = m g / cc with
   // the S-dependent terms only (docs/model.md §4 formulas checked by hand).
   Scenario sc = paper_scenario();
-  sc.reference.angular_rate = 0.0;  // x_d = 0, y_d = radius
-  sc.reference.climb_rate = 0.0;
-  sc.disturbance.amplitude = 0.0;
+  set_key(sc, "reference.helix.angular_rate", 0.0);  // x_d = 0, y_d = radius
+  set_key(sc, "reference.helix.climb_rate", 0.0);
+  set_key(sc, "scenario.disturbance_amplitude", 0.0);
   const ClosedLoop loop(sc);
   std::vector<double> x = loop.initial_state();
   x[plant_index::kZ] = -0.1;  // e_z = 0.1, S_z = -c e = -0.2
@@ -184,8 +185,12 @@ class ConvergenceTest : public ::testing::TestWithParam<ReachingLaw> {};
 
 TEST_P(ConvergenceTest, ErrorsAndSurfacesDecay) {
   Scenario sc = paper_scenario(GetParam());
-  sc.disturbance.amplitude = 0.0;
-  sc.reference = {.radius = 0.5, .angular_rate = 0.0, .climb_rate = 0.0, .yaw = 0.3};  // x_d = 0, y_d = 0.5
+  set_key(sc, "scenario.disturbance_amplitude", 0.0);
+  // x_d = 0, y_d = 0.5: the helix standing still, at yaw 0.3 rad
+  set_key(sc, "reference.helix.radius", 0.5);
+  set_key(sc, "reference.helix.angular_rate", 0.0);
+  set_key(sc, "reference.helix.climb_rate", 0.0);
+  set_key(sc, "reference.helix.yaw", 0.3);
   sc.initial_state[plant_index::kX] = 0.4;
   sc.initial_state[plant_index::kZ] = -0.6;
   sc.controller.epsilon = 0.5;
@@ -210,8 +215,11 @@ TEST_P(ConvergenceTest, ErrorsAndSurfacesDecay) {
 // converge.
 TEST(ConvergenceTest, PaperEpsilonLimitCycle) {
   Scenario sc = paper_scenario(ReachingLaw::kNominal);
-  sc.disturbance.amplitude = 0.0;
-  sc.reference = {.radius = 0.5, .angular_rate = 0.0, .climb_rate = 0.0, .yaw = 0.3};
+  set_key(sc, "scenario.disturbance_amplitude", 0.0);
+  set_key(sc, "reference.helix.radius", 0.5);
+  set_key(sc, "reference.helix.angular_rate", 0.0);
+  set_key(sc, "reference.helix.climb_rate", 0.0);
+  set_key(sc, "reference.helix.yaw", 0.3);
   sc.initial_state[plant_index::kX] = 0.4;
   sc.initial_state[plant_index::kZ] = -0.6;
   sc.integrator_options.rtol = 1e-10;

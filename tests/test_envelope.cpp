@@ -6,6 +6,7 @@
 #include <functional>
 #include <optional>
 
+#include "engine/scenario_keys.hpp"
 #include "engine/closed_loop.hpp"
 #include "engine/envelope.hpp"
 #include "engine/simulation.hpp"
@@ -79,7 +80,7 @@ TEST(Envelope, StopsWhereTheFreeRunLeavesIt) {
   for (const Case& c : cases) {
     SCOPED_TRACE(std::string(c.integrator) + (c.event ? " event" : " smooth"));
     Scenario s = paper_scenario();
-    s.disturbance.amplitude = 5.0;  // 2.5 q0: the position error grows to metres
+    set_key(s, "scenario.disturbance_amplitude", 5.0);  // 2.5 q0: the position error grows to metres
     s.t_final = 4.0;
     s.output_dt = 1e-3;
     s.integrator = c.integrator;
@@ -94,7 +95,7 @@ TEST(Envelope, StopsWhereTheFreeRunLeavesIt) {
       crossing = first_fall(free, [&](std::size_t i) { return c.tilt_max_deg - tilt_deg(state_row(free, i)); });
     else
       crossing = first_fall(free, [&](std::size_t i) {
-        return c.position_error_max - position_error(s.reference, free.t[i], state_row(free, i));
+        return c.position_error_max - position_error(*make_reference(s), free.t[i], state_row(free, i));
       });
     ASSERT_TRUE(crossing.has_value());
 
@@ -145,9 +146,9 @@ TEST(Envelope, LimitsAreValidated) {
 TEST(ModelUncertainty, HeavierPlantSettlesBelowTheReference) {
   for (double s_mass : {1.0, 1.2, 0.85}) {
     Scenario s = paper_scenario();
-    s.disturbance.amplitude = 0.0;
-    s.reference.radius = 0.0;
-    s.reference.climb_rate = 0.0;
+    set_key(s, "scenario.disturbance_amplitude", 0.0);
+    set_key(s, "reference.helix.radius", 0.0);
+    set_key(s, "reference.helix.climb_rate", 0.0);
     s.controller.switching = Switching::kSat;
     s.controller.epsilon = 10.0;
     s.uncertainty.mass_scale = s_mass;
@@ -185,7 +186,10 @@ TEST(ModelUncertainty, PlantUsesTheScaledVehicle) {
   EXPECT_DOUBLE_EQ(truth.params().Jz, 0.9 * s.vehicle.Jz);
   PlantState plant, d_plant;
   std::copy_n(x.begin(), 12, plant.begin());
-  truth.derivatives(plant, d.applied, d.rotor_residual, s.disturbance.sample(t), d_plant);
+    const auto disturbances = make_disturbances(s);
+  DisturbanceSample disturbance;
+  for (std::size_t c = 0; c < disturbance.size(); ++c) disturbance[c] = disturbances[c]->value(t);
+  truth.derivatives(plant, d.applied, d.rotor_residual, disturbance, d_plant);
   for (int i = 0; i < 12; ++i) EXPECT_DOUBLE_EQ(dx[i], d_plant[i]) << "state " << i;
 
   // The controller's inputs are those of the unperturbed loop at the same state.

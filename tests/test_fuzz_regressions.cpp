@@ -10,7 +10,7 @@
 #include <sstream>
 #include <string>
 
-#include "experiments/common/config.hpp"
+#include "config/toml.hpp"
 #include "fuzz/config_input.hpp"
 #include "fuzz/sweep_input.hpp"
 
@@ -72,7 +72,7 @@ TEST(FuzzRegressions, InputsSplitAtNulBytes) {
 
 TEST(FuzzRegressions, DictionaryNamesEveryKey) {
   const std::string dict = contents(kSource / "fuzz/config.dict");
-  for (const auto& key : cli::config_keys()) {
+  for (const auto& key : config::config_keys()) {
     const std::string short_name = key.name.substr(key.name.find('.') + 1);
     EXPECT_NE(dict.find("\"" + short_name + "\""), std::string::npos) << key.name << " is not in fuzz/config.dict";
   }

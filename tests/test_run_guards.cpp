@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/scenario_keys.hpp"
 #include "engine/simulation.hpp"
 #include "engine/step_check.hpp"
 #include "integrators/registry.hpp"
@@ -47,7 +48,7 @@ TEST(KeepFinite, ARunThatOverflowsRecordsOnlyFiniteValues) {
       Scenario s;
       s.t_final = 1.0;
       s.integrator = std::string(info.name);
-      s.disturbance.amplitude = 1e305;
+      set_key(s, "scenario.disturbance_amplitude", 1e305);
       if (event) {
         s.controller.switching = Switching::kSign;
         s.controller.switching_mode = SwitchingMode::kEvent;

@@ -10,7 +10,7 @@
 #include "engine/scenario.hpp"
 #include "engine/scenario_keys.hpp"
 #include "engine/simulation.hpp"
-#include "experiments/common/config.hpp"
+#include "config/toml.hpp"
 
 namespace quadsim {
 namespace {
@@ -153,7 +153,7 @@ TEST(OutputEstimate, IsTheSizeOfTheRecordedDatasets) {
 TEST(Validate, SameMessageAsTheCommandLine) {
   std::string cli_message;
   try {
-    cli::load_config(std::nullopt, {"controller.q0=-3"});
+    config::load_config(std::nullopt, {"controller.q0=-3"});
   } catch (const ConfigError& e) {
     cli_message = e.what();
   }
@@ -173,10 +173,10 @@ TEST(ScenarioKeys, EveryKeyAddressesAFieldOfItsSection) {
   for (const ScenarioKey& key : scenario_keys()) {
     EXPECT_EQ(find_scenario_key(key.section, key.name), &key);
     EXPECT_FALSE(key.doc.empty()) << key.full_name();
-    EXPECT_FALSE(format_value(key.field(s)).empty()) << key.full_name();
+    EXPECT_FALSE(format_value(key.get(s)).empty()) << key.full_name();
   }
   EXPECT_EQ(find_scenario_key("vehicle", "mass"), nullptr);
-  EXPECT_EQ(scenario_sections().size(), 7u);  // ... vehicle, uncertainty, envelope
+  EXPECT_EQ(scenario_sections().size(), 9u);  // ... vehicle, uncertainty, envelope, metrics
 }
 
 }  // namespace

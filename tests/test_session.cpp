@@ -1,4 +1,4 @@
-// The stepping integrator session (integrators/session.hpp, docs/model.md §8.2), every
+// The stepping integrator session (integrators/session.hpp, docs/model.md §8.4), every
 // backend through the same checks:
 //   - reset(t, x) is a new session started at (t, x): the same steps and states bit for
 //     bit (CVODE's CVodeReInit included), and the statistics of the two segments add up;

@@ -15,7 +15,7 @@
 #include "analysis/metrics.hpp"
 #include "engine/envelope.hpp"
 #include "engine/simulation.hpp"
-#include "experiments/common/sweep_config.hpp"
+#include "config/sweep.hpp"
 #include "io/hdf5_file.hpp"
 #include "io/run_schema.hpp"
 #include "io/summary_table.hpp"
@@ -254,7 +254,7 @@ TEST_F(SweepTest, RowsAreTheRunsTheyName) {
       sc.controller.switching = Switching::kSign;
       sc.controller.switching_mode = SwitchingMode::kEvent;
     }
-    sc.disturbance.amplitude = amplitude[r];
+    set_key(sc, "scenario.disturbance_amplitude", amplitude[r]);
     sc.uncertainty.mass_scale = mass[r];
     sc.controller.c[3] = c3[r];
     const RunResult run = simulate(sc);
@@ -339,8 +339,8 @@ TEST_F(SweepTest, ProgressGoesToStderrAsLines) {
 // The shipped robustness study: valid as a whole (every drawn scenario validated), every
 // reaching law and the ideal sign in event mode, 0 .. 2.5 q0, the same draws for every law.
 TEST(RobustnessStudy, SpecificationCoversEveryLawOnTheSameVehicles) {
-  const cli::SweepConfig cfg =
-      cli::load_sweep_file(fs::path(QUADSIM_SOURCE_DIR) / "experiments/configs/robustness.toml", {});
+  const config::SweepConfig cfg =
+      config::load_sweep_file(fs::path(QUADSIM_SOURCE_DIR) / "experiments/configs/robustness.toml", {});
   const SweepSpec& spec = cfg.spec;
   ASSERT_EQ(spec.grid.size(), 2u);
   EXPECT_TRUE(spec.grid[0].variant);
@@ -353,8 +353,8 @@ TEST(RobustnessStudy, SpecificationCoversEveryLawOnTheSameVehicles) {
   }
   EXPECT_EQ(laws, (std::set<int>{0, 1, 2, 3, 10}));  // four laws smooth, nominal in event mode
   const Scenario last = expand(spec, spec.runs() - 1).scenario;
-  EXPECT_EQ(last.disturbance.amplitude, 2.5 * last.controller.q0);
-  EXPECT_EQ(expand(spec, 0).scenario.disturbance.amplitude, 0.0);
+  EXPECT_EQ(std::get<double>(get_key(last, "disturbance.x.sinusoid.amplitude")), 2.5 * last.controller.q0);
+  EXPECT_EQ(std::get<double>(get_key(expand(spec, 0).scenario, "disturbance.x.sinusoid.amplitude")), 0.0);
   EXPECT_EQ(spec.runs(), 5 * 11 * spec.samples);
   EXPECT_EQ(expand(spec, 7).draws, expand(spec, spec.runs() - spec.samples + 7).draws);
   EXPECT_GT(last.envelope.position_error_max, 0.0);

@@ -207,8 +207,8 @@ TEST(SweepExpansion, LastGridAxisVariesFastestAndCellsShareTheDraws) {
   EXPECT_EQ(r.sample, 2);
   EXPECT_EQ(r.levels, (std::vector<long>{1, 0}));
   EXPECT_EQ(r.scenario.controller.reaching_law, ReachingLaw::kAdaptiveIntegral);
-  EXPECT_EQ(r.scenario.disturbance.amplitude, 0.0);
-  EXPECT_EQ(expand(spec, 5 * 1 + 2).scenario.disturbance.amplitude, 1.0);
+  EXPECT_EQ(std::get<double>(get_key(r.scenario, "disturbance.x.sinusoid.amplitude")), 0.0);
+  EXPECT_EQ(std::get<double>(get_key(expand(spec, 5 * 1 + 2).scenario, "disturbance.x.sinusoid.amplitude")), 1.0);
   for (long cell = 0; cell < spec.cells(); ++cell) {
     const SweepRun other = expand(spec, cell * spec.samples + 2);
     EXPECT_EQ(other.draws, r.draws) << "cell " << cell;
@@ -238,7 +238,7 @@ TEST(SweepExpansion, PerturbingOneArrayElementChangesOnlyIt) {
     SweepRun run = expand(spec, i);
     for (const ScenarioKey& key : scenario_keys()) {
       if (key.full_name() == "controller.c") continue;
-      EXPECT_EQ(format_value(key.field(run.scenario)), format_value(key.field(base_copy))) << key.full_name();
+      EXPECT_EQ(format_value(key.get(run.scenario)), format_value(key.get(base_copy))) << key.full_name();
     }
     for (int j = 0; j < 6; ++j) {
       if (j == 3) {

@@ -16,7 +16,7 @@
 
 #include "bench/bare_hdf5/bare_hdf5_writer.hpp"
 #include "engine/simulation.hpp"
-#include "experiments/common/config.hpp"
+#include "config/toml.hpp"
 #include "experiments/common/reporting.hpp"
 #include "io/run_schema.hpp"
 
@@ -126,7 +126,7 @@ std::map<std::string, ObjectRecord> read_objects(const fs::path& path) {
 TEST(BareHdf5Writer, WritesTheFileOfTheEnginesRunStreamWriter) {
   const fs::path dir = fs::temp_directory_path() / ("quadsim_bare_hdf5_" + std::to_string(::getpid()));
   fs::create_directories(dir);
-  const quadsim::cli::LoadedConfig cfg = quadsim::cli::load_config(std::nullopt, {"integrator.name=rk45"});
+  const quadsim::config::LoadedConfig cfg = quadsim::config::load_config(std::nullopt, {"integrator.name=rk45"});
   const Attributes file_attributes = quadsim::cli::program_file_attributes(cfg, "simulate");
 
   quadsim::ResultsFile results = quadsim::ResultsFile::create(dir / "engine.h5", /*overwrite=*/true);

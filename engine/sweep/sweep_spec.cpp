@@ -10,27 +10,21 @@ namespace quadsim {
 
 namespace {
 
-FieldRef field_of(const KeyPath& path, Scenario& scenario) { return path.key->field(scenario); }
-
-FieldRef probe(const KeyPath& path) {
-  static Scenario scratch;  // only the alternative held is looked at
-  Scenario copy = scratch;
-  return field_of(path, copy);
+// The name of a choice value.
+std::string choice_name(const KeyPath& path, const FieldValue& v) {
+  return v.text.empty() ? path.key->choices().at(v.enum_index) : v.text;
 }
 
 std::string value_text(const KeyPath& path, const FieldValue& v) {
   switch (v.kind) {
     case FieldValue::Kind::kNumber:
       return path.is_integer() ? fmt::format("{}", static_cast<long>(v.number)) : format_double(v.number);
-    case FieldValue::Kind::kEnum: {
-      const FieldRef ref = probe(path);
-      return "\"" + std::get<EnumField>(ref).names.at(v.enum_index) + "\"";
-    }
-    case FieldValue::Kind::kArray: {
-      std::string out = "[";
-      for (std::size_t i = 0; i < v.array.size(); ++i) out += (i ? ", " : "") + format_double(v.array[i]);
-      return out + "]";
-    }
+    case FieldValue::Kind::kEnum:
+      return format_value(choice_name(path, v));
+    case FieldValue::Kind::kText:
+      return format_value(v.text);
+    case FieldValue::Kind::kArray:
+      return format_value(v.array);
   }
   return {};
 }
@@ -105,41 +99,37 @@ void check_distribution(const RandomAxis& axis, const Scenario& base) {
 
 }  // namespace
 
-std::string KeyPath::name() const {
-  return element < 0 ? key->full_name() : fmt::format("{}[{}]", key->full_name(), element);
-}
-
-bool KeyPath::is_array_key() const { return std::holds_alternative<std::span<double>>(probe(*this)); }
-bool KeyPath::is_enum() const { return std::holds_alternative<EnumField>(probe(*this)); }
-bool KeyPath::is_integer() const { return std::holds_alternative<long*>(probe(*this)); }
-bool KeyPath::is_numeric_scalar() const {
-  const FieldRef ref = probe(*this);
-  return std::holds_alternative<double*>(ref) || std::holds_alternative<long*>(ref) ||
-         (std::holds_alternative<std::span<double>>(ref) && element >= 0);
-}
-
 void apply(const Setting& s, Scenario& scenario) {
-  FieldRef ref = field_of(s.path, scenario);
-  if (auto d = std::get_if<double*>(&ref)) {
-    **d = s.value.number;
-  } else if (auto l = std::get_if<long*>(&ref)) {
-    **l = static_cast<long>(s.value.number);
-  } else if (auto e = std::get_if<EnumField>(&ref)) {
-    e->set(s.value.enum_index);
-  } else {
-    auto arr = std::get<std::span<double>>(ref);
-    if (s.path.element >= 0)
-      arr[static_cast<std::size_t>(s.path.element)] = s.value.number;
-    else
-      std::copy(s.value.array.begin(), s.value.array.end(), arr.begin());
+  const ScenarioKey& key = *s.path.key;
+  switch (s.value.kind) {
+    case FieldValue::Kind::kNumber:
+      if (s.path.element >= 0) {
+        std::vector<double> a = std::get<std::vector<double>>(key.get(scenario));
+        a.at(static_cast<std::size_t>(s.path.element)) = s.value.number;
+        key.set(scenario, a);
+      } else if (key.type == KeyType::kInteger) {
+        key.set(scenario, static_cast<long>(s.value.number));
+      } else {
+        key.set(scenario, s.value.number);
+      }
+      break;
+    case FieldValue::Kind::kEnum:
+      key.set(scenario, choice_name(s.path, s.value));
+      break;
+    case FieldValue::Kind::kText:
+      key.set(scenario, s.value.text);
+      break;
+    case FieldValue::Kind::kArray:
+      key.set(scenario, s.value.array);
+      break;
   }
 }
 
 double numeric_value(const KeyPath& path, Scenario& scenario) {
-  FieldRef ref = field_of(path, scenario);
-  if (auto d = std::get_if<double*>(&ref)) return **d;
-  if (auto l = std::get_if<long*>(&ref)) return static_cast<double>(**l);
-  return std::get<std::span<double>>(ref)[static_cast<std::size_t>(path.element)];
+  const KeyValue v = path.key->get(scenario);
+  if (auto d = std::get_if<double>(&v)) return *d;
+  if (auto l = std::get_if<long>(&v)) return static_cast<double>(*l);
+  return std::get<std::vector<double>>(v).at(static_cast<std::size_t>(path.element));
 }
 
 bool TrajectorySelection::selects(long index, bool failed) const {

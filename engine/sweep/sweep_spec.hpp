@@ -15,26 +15,15 @@
 
 namespace quadsim {
 
-// A configuration key, or one element of an array key ("controller.c[3]").
-struct KeyPath {
-  const ScenarioKey* key = nullptr;
-  int element = -1;  // -1: the whole key
-
-  std::string name() const;
-  bool is_array_key() const;    // the key is an array (element or not)
-  bool is_enum() const;
-  bool is_integer() const;
-  bool is_numeric_scalar() const;  // a float or integer key, or one array element
-};
-
-// A value for a key path: a number (float or integer keys, array elements), an enum
-// value's index, or a whole array.
+// A value for a key path: a number (float or integer keys, array elements), a choice
+// (by its index among the key's choices, or by name in `text`), a whole array, or a text.
 struct FieldValue {
-  enum class Kind { kNumber, kEnum, kArray };
+  enum class Kind { kNumber, kEnum, kArray, kText };
   Kind kind = Kind::kNumber;
   double number = 0.0;
   std::size_t enum_index = 0;
   std::vector<double> array;
+  std::string text;  // kEnum: the choice's name (empty: the one at enum_index); kText: the value
 };
 
 struct Setting {

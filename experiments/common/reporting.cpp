@@ -2,6 +2,7 @@
 
 #include "integrators/registry.hpp"
 #include "io/run_schema.hpp"
+#include "config/attributes.hpp"
 
 #include <fmt/format.h>
 
@@ -107,12 +108,12 @@ Attributes run_attributes(const Scenario& scenario, const RunResult& run) {
       {"h", scenario.integrator_options.h},
       {"t_final", scenario.t_final},
   };
-  const Attributes keys = scenario_attributes(scenario);
+  const Attributes keys = config::scenario_attributes(scenario);
   attrs.insert(attrs.end(), keys.begin(), keys.end());
   attrs.emplace_back("step_budget", step_budget(scenario));
 
   const SummaryMetrics m = summary_metrics(run, scenario);
-  attrs.emplace_back("metrics.window", std::vector<double>{m.window.t_a, m.window.t_b});
+  // metrics.window, the window the metrics are taken on, is among the configuration's keys.
   const auto& tr = m.tracking;
   add_metric(attrs, "rms_position_error", tr ? std::optional(std::vector{tr->position.rms}) : std::nullopt, 1,
              m.tracking_reason);
@@ -139,7 +140,7 @@ Attributes run_attributes(const Scenario& scenario, const RunResult& run) {
   return attrs;
 }
 
-Attributes program_file_attributes(const LoadedConfig& config, const std::string& program) {
+Attributes program_file_attributes(const config::LoadedConfig& config, const std::string& program) {
   Attributes attrs = standard_file_attributes(config.effective_text);
   attrs.emplace_back("configuration_source", config.source_text);
   attrs.emplace_back("program", program);

@@ -11,7 +11,7 @@
 #include "analysis/metrics.hpp"
 #include "engine/simulation.hpp"
 #include "io/hdf5_file.hpp"
-#include "experiments/common/config.hpp"
+#include "config/toml.hpp"
 
 namespace quadsim::cli {
 
@@ -45,7 +45,7 @@ Attributes run_attributes(const Scenario& scenario, const RunResult& run);
 // The root attributes every binary writes (docs/results_format.md §1): provenance and
 // the effective configuration (io/provenance.hpp), the configuration as given
 // (`configuration_source`) and the program's name (`program`).
-Attributes program_file_attributes(const LoadedConfig& config, const std::string& program);
+Attributes program_file_attributes(const config::LoadedConfig& config, const std::string& program);
 
 // What a streamed run keeps in memory besides what it streams: the samples of the
 // metrics window (analysis/metrics.hpp default_window), widened by the window's own

@@ -178,7 +178,7 @@ int MpiSession::serve_rank() {
 
   SweepJob job;
   try {
-    job = make_sweep_job(load_sweep_config(text, origin, overrides));
+    job = make_sweep_job(config::load_sweep_config(text, origin, overrides));
   } catch (const std::exception& e) {
     std::cerr << fmt::format("sweep (rank {}): {}\n", rank_, e.what());
     MPI_Abort(MPI_COMM_WORLD, kExitBadInput);

@@ -22,7 +22,7 @@ bool is_string_axis(const GridAxis& axis) {
 
 }  // namespace
 
-SweepJob make_sweep_job(SweepConfig config) {
+SweepJob make_sweep_job(config::SweepConfig config) {
   SweepJob job;
   job.config = std::move(config);
   const SweepSpec& spec = job.config.spec;

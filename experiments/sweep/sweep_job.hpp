@@ -6,21 +6,21 @@
 #include <string>
 
 #include "engine/simulation.hpp"
-#include "experiments/common/sweep_config.hpp"
+#include "config/sweep.hpp"
 #include "io/hdf5_file.hpp"
 #include "io/summary_table.hpp"
 
 namespace quadsim::cli {
 
 struct SweepJob {
-  SweepConfig config;
+  config::SweepConfig config;
   SummarySchema schema;
   std::string axes_text;    // describe_axes(spec)
   std::string fingerprint;  // identifies the rows this specification produces (for --resume)
 };
 
 // Builds the columns (docs/results_format.md §7.1) and the fingerprint.
-SweepJob make_sweep_job(SweepConfig config);
+SweepJob make_sweep_job(config::SweepConfig config);
 
 // Expands, simulates and summarises run `index`. Never throws for a run that fails: an
 // exception inside the run becomes a row with status SOLVER_FAILURE.

@@ -9,7 +9,7 @@
 #include <span>
 
 #include "engine/simulation.hpp"
-#include "experiments/common/config.hpp"
+#include "config/toml.hpp"
 #include "integrators/registry.hpp"
 #include "io/run_schema.hpp"
 
@@ -38,7 +38,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "usage: consumer CONFIG.toml REFERENCE.h5\n");
     return 2;
   }
-  const quadsim::cli::LoadedConfig config = quadsim::cli::load_config(std::filesystem::path(argv[1]), {});
+  const quadsim::config::LoadedConfig config = quadsim::config::load_config(std::filesystem::path(argv[1]), {});
   const quadsim::RunResult run = quadsim::simulate(config.scenario);
   const quadsim::RunResult reference = quadsim::read_run(argv[2], "run");
 

@@ -20,7 +20,7 @@ def test_defaults_are_the_paper_file_and_every_cli_key():
     cli_names = [line.split()[0] for line in out.splitlines()]
     keys = quadsim.list_keys()
     assert [k.name for k in keys] == cli_names
-    assert len(keys) == 72
+    assert len(keys) == len(cli_names) > 72  # the 72 keys of the fixed scenario and the components'
     c = quadsim.Config()
     assert c["controller.epsilon"] == 0.01
     assert c["integrator.max_steps"] == 0  # the budget follows max_steps_per_second x t_final

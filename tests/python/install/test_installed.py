@@ -29,7 +29,7 @@ def test_installed_tree_layout():
         assert (PREFIX / "lib" / f"libquadsim_{name}.a").is_file(), name
     for header in ("models/quadrotor.hpp", "engine/simulation.hpp", "engine/switched/event_driver.hpp",
                    "integrators/registry.hpp", "integrators/testset/problems.hpp", "io/run_schema.hpp",
-                   "analysis/metrics.hpp", "experiments/common/config.hpp"):
+                   "analysis/metrics.hpp", "config/toml.hpp"):
         assert (PREFIX / "include/quadsim" / header).is_file(), header
     for f in ("quadsimConfig.cmake", "quadsimConfigVersion.cmake", "quadsimTargets.cmake"):
         assert (PREFIX / "lib/cmake/quadsim" / f).is_file(), f

@@ -1,6 +1,7 @@
 #pragma once
-// A sweep specification file (docs/sweeps.md §2): a configuration (every section and key
-// of `simulate`, the same checks and messages) plus a [sweep] table of grid axes,
+// A sweep specification file (docs/sweeps.md §2), the configuration layer's: a
+// configuration (every section and key of `simulate`, the same checks and messages) plus
+// a [sweep] table of grid axes,
 // variants, random axes, seed, sample count and trajectory selection.
 
 #include <filesystem>
@@ -8,9 +9,9 @@
 #include <vector>
 
 #include "engine/sweep/sweep_spec.hpp"
-#include "experiments/common/config.hpp"
+#include "config/toml.hpp"
 
-namespace quadsim::cli {
+namespace quadsim::config {
 
 struct SweepConfig {
   SweepSpec spec;
@@ -29,7 +30,4 @@ SweepConfig load_sweep_config(const std::string& text, const std::string& origin
                               const std::vector<std::string>& overrides);
 SweepConfig load_sweep_file(const std::filesystem::path& file, const std::vector<std::string>& overrides);
 
-// "controller.c[3]" -> the key and element, or ConfigError naming the nearest key.
-KeyPath parse_key_path(const std::string& text, const std::string& where);
-
-}  // namespace quadsim::cli
+}  // namespace quadsim::config

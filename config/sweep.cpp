@@ -1,4 +1,4 @@
-#include "experiments/common/sweep_config.hpp"
+#include "config/sweep.hpp"
 
 #include <fmt/format.h>
 
@@ -7,9 +7,8 @@
 #include <fstream>
 #include <limits>
 
-#include "experiments/common/config_toml.hpp"
 
-namespace quadsim::cli {
+namespace quadsim::config {
 
 namespace {
 
@@ -17,18 +16,6 @@ std::string join(const std::vector<std::string>& items) {
   std::string out;
   for (const auto& s : items) out += (out.empty() ? "" : ", ") + s;
   return out;
-}
-
-std::vector<std::string> split_dots(const std::string& s) {
-  std::vector<std::string> parts;
-  std::size_t start = 0;
-  while (true) {
-    const std::size_t dot = s.find('.', start);
-    parts.push_back(s.substr(start, dot == std::string::npos ? std::string::npos : dot - start));
-    if (dot == std::string::npos) break;
-    start = dot + 1;
-  }
-  return parts;
 }
 
 std::optional<double> number_of(const toml::node& node) {
@@ -54,21 +41,23 @@ bool before(const toml::source_position& a, const toml::source_position& b) {
   return a.line != b.line ? a.line < b.line : a.column < b.column;
 }
 
-void flatten(const toml::table& table, const std::vector<std::string>& prefix, const std::string& table_name,
+// The entries of a [sweep.*] table: a key (or element) path and its value, the path
+// written dotted (controller.reaching_law = ...), quoted ("controller.c[3]" = ...) or as
+// nested tables; a table is walked until its path names a key (a random axis's value is
+// a table itself).
+void flatten(const toml::table& table, const std::string& prefix, const std::string& table_name,
              const std::string& origin, std::vector<Entry>& out) {
   for (auto&& [k, v] : table) {
-    std::vector<std::string> parts = prefix;
-    for (auto& p : split_dots(std::string(k.str()))) parts.push_back(p);
-    std::string path;
-    for (const auto& p : parts) path += (path.empty() ? "" : ".") + p;
-    if (parts.size() == 2) {
+    const std::string path = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+    const bool names_a_key = path.find('.') != std::string::npos && parse_key_path(path, where_of(v, origin));
+    if (names_a_key || !v.is_table()) {
+      if (path.find('.') == std::string::npos)
+        throw ConfigError(fmt::format("{}{}.{}: expected \"section.key\" = ... (a configuration key such as "
+                                      "controller.q0 or controller.c[3])",
+                                      where_of(v, origin), table_name, path));
       out.push_back({path, &v, v.source().begin});
-    } else if (parts.size() < 2 && v.is_table()) {
-      flatten(*v.as_table(), parts, table_name, origin, out);
     } else {
-      throw ConfigError(fmt::format("{}{}.{}: expected \"section.key\" = ... (a configuration key such as "
-                                    "controller.q0 or controller.c[3])",
-                                    where_of(v, origin), table_name, path));
+      flatten(*v.as_table(), path, table_name, origin, out);
     }
   }
 }
@@ -81,38 +70,39 @@ int integer_of(const toml::node& node, const std::string& name, long min, const 
   return static_cast<int>(i->get());
 }
 
-FieldValue value_of(const KeyPath& path, const toml::node& node, const Scenario& base, const std::string& where) {
+FieldValue value_of(const KeyPath& path, const toml::node& node, const std::string& where) {
   FieldValue v;
   if (path.element >= 0) {
     const auto n = number_of(node);
     if (!n) throw ConfigError(fmt::format("{}{} = {}: expected a number", where, path.name(), node_text(node)));
-    check_value(*path.key, *n, where);
+    check_element(*path.key, static_cast<std::size_t>(path.element), *n, where);
     v.number = *n;
     return v;
   }
-  Scenario scratch = base;
-  assign_key(*path.key, scratch, node, where);
-  FieldRef ref = path.key->field(scratch);
-  if (auto d = std::get_if<double*>(&ref)) {
-    v.number = **d;
-  } else if (auto l = std::get_if<long*>(&ref)) {
-    v.number = static_cast<double>(**l);
-  } else if (auto e = std::get_if<EnumField>(&ref)) {
-    v.kind = FieldValue::Kind::kEnum;
-    v.enum_index = e->get();
+  const KeyValue value = key_value(*path.key, input_of(node), where);
+  if (auto d = std::get_if<double>(&value)) {
+    v.number = *d;
+  } else if (auto l = std::get_if<long>(&value)) {
+    v.number = static_cast<double>(*l);
+  } else if (auto s = std::get_if<std::string>(&value)) {
+    v.kind = path.key->type == KeyType::kChoice ? FieldValue::Kind::kEnum : FieldValue::Kind::kText;
+    v.text = *s;
+    if (path.key->type == KeyType::kChoice) {
+      const std::vector<std::string> names = path.key->choices();
+      v.enum_index = static_cast<std::size_t>(std::find(names.begin(), names.end(), *s) - names.begin());
+    }
   } else {
-    const auto arr = std::get<std::span<double>>(ref);
     v.kind = FieldValue::Kind::kArray;
-    v.array.assign(arr.begin(), arr.end());
+    v.array = std::get<std::vector<double>>(value);
   }
   return v;
 }
 
-GridAxis grid_axis(const Entry& e, const Scenario& base, const std::string& origin) {
+GridAxis grid_axis(const Entry& e, const std::string& origin) {
   const std::string where = where_of(*e.node, origin);
   GridAxis axis;
   axis.name = e.path;
-  const KeyPath path = parse_key_path(e.path, where);
+  const KeyPath path = find_key(e.path, where);
   axis.name = path.name();
   const auto* list = e.node->as_array();
   if (!list)
@@ -120,7 +110,7 @@ GridAxis grid_axis(const Entry& e, const Scenario& base, const std::string& orig
                                   node_text(*e.node)));
   if (list->empty()) throw ConfigError(fmt::format("{}sweep.grid.{}: an empty list of values", where, e.path));
   for (const toml::node& item : *list) {
-    const FieldValue v = value_of(path, item, base, where);
+    const FieldValue v = value_of(path, item, where);
     axis.levels.push_back({Setting{path, v}});
     axis.labels.push_back(value_label(path, v));
   }
@@ -131,7 +121,7 @@ RandomAxis random_axis(const Entry& e, const std::string& origin) {
   const std::string where = where_of(*e.node, origin);
   const std::string name = "sweep.random." + e.path;
   RandomAxis axis;
-  axis.path = parse_key_path(e.path, where);
+  axis.path = find_key(e.path, where);
   const auto* t = e.node->as_table();
   if (!t)
     throw ConfigError(fmt::format("{}{} = {}: expected a table such as {{ distribution = \"uniform\", low = 0.8, "
@@ -154,7 +144,7 @@ RandomAxis random_axis(const Entry& e, const std::string& origin) {
     d.kind = Distribution::Kind::kRelative;
     required = {"spread"};
   } else {
-    const std::string hint = nearest_name(k, {"uniform", "normal", "relative"});
+    const std::string hint = nearest(k, {"uniform", "normal", "relative"});
     throw ConfigError(fmt::format("{}{}: distribution = \"{}\": unknown{}; valid: uniform, normal, relative", where,
                                   name, k, hint.empty() ? "" : " (did you mean \"" + hint + "\"?)"));
   }
@@ -181,7 +171,7 @@ RandomAxis random_axis(const Entry& e, const std::string& origin) {
   return axis;
 }
 
-GridAxis variant_axis(const toml::table& variants, const Scenario& base, const std::string& origin) {
+GridAxis variant_axis(const toml::table& variants, const std::string& origin) {
   struct Variant {
     std::string name;
     const toml::node* node;
@@ -201,12 +191,12 @@ GridAxis variant_axis(const toml::table& variants, const Scenario& base, const s
                                     "{{ \"controller.reaching_law\" = \"adaptive\" }}",
                                     where, variant.name, node_text(*variant.node)));
     std::vector<Entry> entries;
-    flatten(*t, {}, "sweep.variants." + variant.name, origin, entries);
+    flatten(*t, "", "sweep.variants." + variant.name, origin, entries);
     std::vector<Setting> settings;
     for (const Entry& e : entries) {
       const std::string w = where_of(*e.node, origin);
-      const KeyPath path = parse_key_path(e.path, w);
-      settings.push_back(Setting{path, value_of(path, *e.node, base, w)});
+      const KeyPath path = find_key(e.path, w);
+      settings.push_back(Setting{path, value_of(path, *e.node, w)});
     }
     axis.labels.push_back(variant.name);
     axis.levels.push_back(std::move(settings));
@@ -248,36 +238,6 @@ TrajectorySelection selection_of(const toml::node& node, const std::string& orig
 
 }  // namespace
 
-KeyPath parse_key_path(const std::string& text, const std::string& where) {
-  const auto dot = text.find('.');
-  if (dot == std::string::npos)
-    throw ConfigError(fmt::format("{}'{}': expected section.key (e.g. vehicle.m, controller.c[3])", where, text));
-  const std::string section = text.substr(0, dot);
-  std::string name = text.substr(dot + 1);
-  int element = -1;
-  if (const auto open = name.find('['); open != std::string::npos) {
-    const auto close = name.find(']', open);
-    const std::string digits = close == std::string::npos ? "" : name.substr(open + 1, close - open - 1);
-    if (close != name.size() - 1 || digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos ||
-        digits.size() > 6)
-      throw ConfigError(fmt::format("{}'{}': expected an element index such as {}[3]", where, text,
-                                    section + "." + name.substr(0, open)));
-    element = std::stoi(digits);
-    name = name.substr(0, open);
-  }
-  KeyPath path{&lookup_key(section, name, where), element};
-  if (element >= 0) {
-    Scenario scratch;
-    const FieldRef ref = path.key->field(scratch);
-    const auto* arr = std::get_if<std::span<double>>(&ref);
-    if (!arr) throw ConfigError(fmt::format("{}'{}': {} is not an array key", where, text, path.key->full_name()));
-    if (static_cast<std::size_t>(element) >= arr->size())
-      throw ConfigError(fmt::format("{}'{}': {} has {} elements, indices 0..{}", where, text, path.key->full_name(),
-                                    arr->size(), arr->size() - 1));
-  }
-  return path;
-}
-
 SweepConfig load_sweep_config(const std::string& text, const std::string& origin,
                               const std::vector<std::string>& overrides) {
   toml::table root;
@@ -308,7 +268,7 @@ SweepConfig load_sweep_config(const std::string& text, const std::string& origin
   for (auto&& [k, v] : *sweep) {
     const std::string key(k.str());
     if (std::find(keys.begin(), keys.end(), key) == keys.end()) {
-      const std::string hint = nearest_name(key, keys);
+      const std::string hint = nearest(key, keys);
       throw ConfigError(fmt::format("{}unknown key 'sweep.{}'{}; valid keys of [sweep]: {}", where_of(v, origin), key,
                                     hint.empty() ? "" : " (did you mean 'sweep." + hint + "'?)", join(keys)));
     }
@@ -329,16 +289,16 @@ SweepConfig load_sweep_config(const std::string& text, const std::string& origin
     return n->as_table();
   };
   if (const auto* variants = table_of("variants"); variants && !variants->empty())
-    spec.grid.push_back(variant_axis(*variants, spec.base, origin));
+    spec.grid.push_back(variant_axis(*variants, origin));
   if (const auto* grid = table_of("grid")) {
     std::vector<Entry> entries;
-    flatten(*grid, {}, "sweep.grid", origin, entries);
+    flatten(*grid, "", "sweep.grid", origin, entries);
     std::sort(entries.begin(), entries.end(), [](const Entry& a, const Entry& b) { return before(a.position, b.position); });
-    for (const Entry& e : entries) spec.grid.push_back(grid_axis(e, spec.base, origin));
+    for (const Entry& e : entries) spec.grid.push_back(grid_axis(e, origin));
   }
   if (const auto* random = table_of("random")) {
     std::vector<Entry> entries;
-    flatten(*random, {}, "sweep.random", origin, entries);
+    flatten(*random, "", "sweep.random", origin, entries);
     std::sort(entries.begin(), entries.end(), [](const Entry& a, const Entry& b) { return before(a.position, b.position); });
     for (const Entry& e : entries) spec.random.push_back(random_axis(e, origin));
   }
@@ -358,4 +318,4 @@ SweepConfig load_sweep_file(const std::filesystem::path& file, const std::vector
   return load_sweep_config(buffer.str(), file.string(), overrides);
 }
 
-}  // namespace quadsim::cli
+}  // namespace quadsim::config
