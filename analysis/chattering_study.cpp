@@ -72,10 +72,9 @@ std::vector<IntegratorSetting> quick_integrators() {
 }
 
 ReachingLaw law_by_name(const std::string& name) {
-  for (std::size_t i = 0; i < kReachingLawNames.size(); ++i)
-    if (kReachingLawNames[i] == name) return static_cast<ReachingLaw>(i);
+  if (const std::optional<ReachingLaw> law = reaching_law_registry().find(name)) return *law;
   std::string valid;
-  for (const auto n : kReachingLawNames) valid += (valid.empty() ? "" : ", ") + std::string(n);
+  for (const auto& n : reaching_law_registry().names()) valid += (valid.empty() ? "" : ", ") + n;
   throw ConfigError(fmt::format("--laws '{}': unknown reaching law (valid values: {})", name, valid));
 }
 
@@ -124,7 +123,7 @@ ReferenceRun reference_for(const Scenario& base, ReachingLaw law, const Treatmen
   // Between samples the plant is so smooth that rk45 takes one step per period at any
   // tolerance: four steps at least make the reference's step sequence its own.
   if (t.sample_rate > 0.0) sc.integrator_options.h_max = 0.25 / t.sample_rate;
-  return {fmt::format("{}/{}/{}", kReachingLawNames[static_cast<int>(law)], ref.name, tight.integrator), ref.name, sc};
+  return {fmt::format("{}/{}/{}", reaching_law_name(law), ref.name, tight.integrator), ref.name, sc};
 }
 
 double max_abs_in_window(const std::vector<double>& t, const Table& table, std::size_t column, Window w) {

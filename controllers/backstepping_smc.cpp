@@ -33,6 +33,7 @@ CommandFilterState CommandFilterZoh::step(const CommandFilterState& f, double ph
 
 BacksteppingSmc::BacksteppingSmc(const SmcParams& params, const QuadrotorParams& vehicle, Friction friction)
     : params_(params),
+      law_(&reaching_law_info(params.reaching_law)),
       vehicle_(vehicle),
       c_(model_coefficients(vehicle)),
       friction_(friction),

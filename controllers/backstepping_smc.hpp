@@ -8,6 +8,9 @@
 #include <optional>
 
 #include "controllers/boundary_layer.hpp"
+#include "controllers/controller_signals.hpp"
+#include "controllers/reaching_law.hpp"
+#include "controllers/reaching_laws/builtin.hpp"
 #include "controllers/smc_params.hpp"
 #include "models/quadrotor.hpp"
 #include "models/reference.hpp"
@@ -15,65 +18,39 @@
 namespace quadsim {
 
 // The configuration a right-hand side evaluates (docs/performance.md §10): the
-// parameters' reaching law, friction form and actuator as read at run time ...
+// parameters' reaching law, friction form and actuator as read at run time (the law's
+// functions called through its registry entry) ...
 struct RuntimeChoice : RuntimeModelChoice {
-  static ReachingLaw reaching_law(ReachingLaw configured) { return configured; }
+  static LawState law_state(LawState configured) { return configured; }
+  static void law_prepare(const LawContext& c, const ControllerInputs& in, ControllerPreparation& prep) {
+    c.law->prepare(c, in, prep);
+  }
+  static void law_rates(const LawContext& c, const std::array<double, kChannelCount>& sw,
+                        std::array<double, kChannelCount>& v_dot) {
+    c.law->rates(c, sw, v_dot);
+  }
+  static double law_gain(const LawContext& c, int j, double S, double state) { return c.law->gain(c, j, S, state); }
   // Whether the controller's inputs carry the measured rotor residual (dc_motor).
   static bool measured_residual(const std::optional<double>& residual) { return residual.has_value(); }
 };
 // ... or fixed at compile time: the closed loop evaluates its right-hand side through
-// the instance of its configuration, in which the choices fold away. The configured
-// values are ignored; the closed loop picks the instance that matches them.
-template <ReachingLaw L, ActuatorKind A, Friction F>
+// the instance of its configuration, in which the choices fold away and the law's
+// functions are inlined. The configured values are ignored; the closed loop picks the
+// instance that matches them.
+template <class Law, ActuatorKind A, Friction F>
 struct FixedChoice {
-  static constexpr ReachingLaw reaching_law(ReachingLaw) { return L; }
+  static constexpr LawState law_state(LawState) { return Law::kState; }
+  static void law_prepare(const LawContext& c, const ControllerInputs& in, ControllerPreparation& prep) {
+    Law::prepare(c, in, prep);
+  }
+  static void law_rates(const LawContext& c, const std::array<double, kChannelCount>& sw,
+                        std::array<double, kChannelCount>& v_dot) {
+    Law::rates(c, sw, v_dot);
+  }
+  static double law_gain(const LawContext& c, int j, double S, double state) { return Law::gain(c, j, S, state); }
   static constexpr Friction friction(Friction) { return F; }
   static constexpr ActuatorKind actuator(ActuatorKind) { return A; }
   static constexpr bool measured_residual(const std::optional<double>&) { return A == ActuatorKind::kDcMotor; }
-};
-
-// States of the second-order command filter (docs/model.md §4.1).
-struct CommandFilterState {
-  double phi_f = 0.0, phi_f_dot = 0.0, theta_f = 0.0, theta_f_dot = 0.0;
-};
-
-// One channel's sliding-surface quantities (docs/model.md §4).
-// Filled by the controller; no default values, since a right-hand side builds six of
-// them per evaluation (docs/performance.md §7).
-struct ChannelSignals {
-  double e;      // p_d - p
-  double e_dot;  // p_d_dot - v
-  double S;      // v - p_d_dot - c e
-};
-
-struct ControllerInputs {
-  // The 12 plant states (the order of plant_index), where the caller keeps them.
-  const double* plant = nullptr;
-  CommandFilterState filter;
-  ReferenceSample reference;
-  // adaptive_integral: the six q_j states; other laws ignore it.
-  std::array<double, kChannelCount> q_state{};
-  // super_twisting: the six integral states v_j; other laws ignore it.
-  std::array<double, kChannelCount> v_state{};
-  // dc_motor: the measured rotor speed residual; otherwise Om_hat is computed from U1, U4.
-  std::optional<double> measured_residual;
-  // Event mode (docs/event_mode.md): sw(S_j) replaced by these values (sigma_j, or the Filippov
-  // equivalent value while sliding). nullptr in smooth mode.
-  const std::array<double, kChannelCount>* switch_override = nullptr;
-  // Sines and cosines of the plant's angles (the closed loop shares them with the plant).
-  AttitudeTrig trig;
-};
-
-// What the control law computes for given switch values (BacksteppingSmc::finish): the
-// part every right-hand-side evaluation needs. finish() writes every member, so there are
-// no default values to store first (docs/performance.md §7).
-struct ControlCommand {
-  Inputs u;                                     // commanded U1..U4
-  std::array<double, kChannelCount> v_dot;      // super_twisting state derivatives (-k2_j sw_j), else 0
-  double ux, uy;                                // position virtual controls (m/s^2 / (U1/m))
-  double phi_r, theta_r;                        // raw attitude commands (rad)
-  double phi_f_ddot, theta_f_ddot;              // command filter accelerations (rad/s^2)
-  double omega_hat;                             // rotor residual used by U2, U3 (rad/s)
 };
 
 // Everything compute() reports: the command and the signals it came from.
@@ -85,11 +62,6 @@ struct ControllerOutputs : ControlCommand {
   double phi_d = 0.0, theta_d = 0.0;              // filtered attitude references (rad)
 };
 
-// The super-twisting gains of one channel (docs/model.md §4.6).
-struct SuperTwistingGains {
-  double k1 = 0.0;  // of |S|^(1/2) sw(S) (units of S^(1/2) per s)
-  double k2 = 0.0;  // of the integral, v_dot = -k2 sw(S) (units of S per s^2)
-};
 // Levant's rule for a perturbation of S_dot whose time derivative is bounded by L:
 // k1 = 1.5 sqrt(L), k2 = 1.1 L (Levant 1998, 2003).
 SuperTwistingGains levant_gains(double lipschitz);
@@ -108,22 +80,6 @@ class CommandFilterZoh {
  private:
   std::array<double, 4> phi_{};
   std::array<double, 2> gamma_{};
-};
-
-// What the controller computes from the state alone, before the switch values enter
-// (the equivalent-control part of docs/model.md §4, kept apart from the switching part
-// so that event mode can try several switch values at one state cheaply).
-struct ControllerPreparation {  // prepare() writes every member
-  std::array<ChannelSignals, kChannelCount> channel;
-  std::array<double, kChannelCount> q;          // reaching gains
-  std::array<double, kChannelCount> q_dot;      // adaptive_integral state derivatives, else 0
-  // sw(S_j) of the configured switching function; zeros (not computed) when the inputs
-  // carry a switch_override.
-  std::array<double, kChannelCount> smooth_sw;
-  // w_j = -q_j sw_j + base_j (roll and pitch: + the filter acceleration); super_twisting's
-  // v_j is part of base_j.
-  std::array<double, kChannelCount> base;
-  double cc;  // max(cos phi cos theta, cos_tilt_floor)
 };
 
 class BacksteppingSmc {
@@ -166,7 +122,10 @@ class BacksteppingSmc {
   template <class K = RuntimeChoice>
   double friction_term(double v) const;
 
+  LawContext law_context() const { return {params_, st_gains_, law_}; }
+
   SmcParams params_;
+  const ReachingLawInfo* law_;  // the entry of params_.reaching_law
   QuadrotorParams vehicle_;
   ModelCoefficients c_;
   Friction friction_;
@@ -201,19 +160,7 @@ inline double BacksteppingSmc::switching_function(double S) const {
 
 template <class K>
 inline double BacksteppingSmc::reaching_gain(int j, double S, double q_state) const {
-  switch (K::reaching_law(params_.reaching_law)) {
-    case ReachingLaw::kNominal:
-      return params_.q0;
-    case ReachingLaw::kAdaptive:
-      return params_.kbar[j] * std::abs(S);
-    case ReachingLaw::kAdaptiveOffset:
-      return params_.q0 + params_.kbar[j] * std::abs(S);
-    case ReachingLaw::kAdaptiveIntegral:
-      return q_state;
-    case ReachingLaw::kSuperTwisting:
-      return st_gains_[j].k1 * std::sqrt(std::abs(S));
-  }
-  return 0.0;
+  return K::law_gain(law_context(), j, S, q_state);
 }
 
 inline std::array<double, 2> BacksteppingSmc::attitude_command(double ux, double uy, double spsi, double cpsi) const {
@@ -261,27 +208,9 @@ inline void BacksteppingSmc::prepare(const ControllerInputs& in, ControllerPrepa
     // filter acceleration, which depends on the switch values of x, y, z.
     prep.base[j] = -params_.k[j] * c.S + p_d_ddot[j] + params_.c[j] * c.e_dot;
   }
-  // The reaching law (docs/model.md §4.3), chosen once per call rather than per channel.
+  // The reaching law (docs/model.md §4.3): its part, for all channels at once.
   prep.q_dot.fill(0.0);
-  switch (K::reaching_law(params_.reaching_law)) {
-    case ReachingLaw::kNominal:
-      prep.q.fill(params_.q0);
-      break;
-    case ReachingLaw::kAdaptiveIntegral:
-      for (int j = 0; j < kChannelCount; ++j) {
-        prep.q[j] = in.q_state[j];
-        prep.q_dot[j] = params_.kbar[j] * std::abs(prep.channel[j].S);
-      }
-      break;
-    case ReachingLaw::kSuperTwisting:
-      for (int j = 0; j < kChannelCount; ++j) {
-        prep.q[j] = st_gains_[j].k1 * std::sqrt(std::abs(prep.channel[j].S));
-        prep.base[j] += in.v_state[j];  // the integral term of docs/model.md §4.6
-      }
-      break;
-    default:
-      for (int j = 0; j < kChannelCount; ++j) prep.q[j] = reaching_gain<K>(j, prep.channel[j].S, in.q_state[j]);
-  }
+  K::law_prepare(law_context(), in, prep);
   // Event mode replaces sw(S) (in.switch_override): the switching function is not needed.
   if (in.switch_override == nullptr) {
     if (params_.switching == Switching::kTanh) {  // six at once
@@ -303,11 +232,9 @@ inline void BacksteppingSmc::finish(const ControllerInputs& in, const Controller
   using namespace plant_index;
   const double* x = in.plant;
   const double m = vehicle_.m, g = vehicle_.g;
-  // super_twisting: v_j_dot = -k2_j sw_j, with the switch values in effect.
-  if (K::reaching_law(params_.reaching_law) == ReachingLaw::kSuperTwisting)
-    for (int j = 0; j < kChannelCount; ++j) out.v_dot[j] = -st_gains_[j].k2 * sw[j];
-  else
-    out.v_dot.fill(0.0);
+  // The reaching law's integral states (super_twisting: v_j_dot = -k2_j sw_j), with the
+  // switch values in effect.
+  K::law_rates(law_context(), sw, out.v_dot);
   const auto w = [&](int j) { return -prep.q[j] * sw[j] + prep.base[j]; };
 
   // Altitude -> U1.

@@ -18,10 +18,10 @@ inline constexpr std::array<std::string_view, kChannelCount> kChannelNames = {"p
 enum class Switching { kSign, kSat, kTanh };
 inline constexpr std::array<std::string_view, 3> kSwitchingNames = {"sign", "sat", "tanh"};
 
-// Reaching-law gain (docs/model.md §4.3)
+// Reaching-law gain (docs/model.md §4.3): an index into the reaching-law registry
+// (controllers/reaching_law.hpp), whose first entries are the built-in laws named here;
+// a law added at run time takes the next value.
 enum class ReachingLaw { kNominal, kAdaptive, kAdaptiveOffset, kAdaptiveIntegral, kSuperTwisting };
-inline constexpr std::array<std::string_view, 5> kReachingLawNames = {"nominal", "adaptive", "adaptive_offset",
-                                                                      "adaptive_integral", "super_twisting"};
 
 // Switching treatment (docs/model.md §7, docs/event_mode.md)
 enum class SwitchingMode { kSmooth, kEvent };

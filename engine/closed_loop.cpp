@@ -1,5 +1,7 @@
 #include "engine/closed_loop.hpp"
 
+#include "controllers/reaching_laws/builtin.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -48,11 +50,12 @@ std::vector<std::string> StateLayout::aux_units() const {
 StateLayout make_state_layout(const Scenario& scenario) {
   StateLayout layout;
   int n = 16;
-  if (scenario.controller.reaching_law == ReachingLaw::kAdaptiveIntegral) {
+  const LawState law_state = reaching_law_info(scenario.controller.reaching_law).state;
+  if (law_state == LawState::kGain) {
     layout.q_offset = n;
     n += kChannelCount;
   }
-  if (scenario.controller.reaching_law == ReachingLaw::kSuperTwisting) {
+  if (law_state == LawState::kIntegral) {
     layout.v_offset = n;
     n += kChannelCount;
   }
@@ -72,6 +75,7 @@ ClosedLoop::ClosedLoop(const Scenario& scenario)
       controller_(scenario.controller, scenario.vehicle, scenario.friction),
       reference_(make_reference(scenario)),
       disturbances_(make_disturbances(scenario)),
+      law_state_(reaching_law_info(scenario.controller.reaching_law).state),
       analytic_jacobian_(scenario.jacobian == JacobianSource::kAnalytic && analytic_jacobian_covers(scenario)),
       kernels_(&kernels_for(scenario)) {
   // Channels whose disturbances are the same component with the same parameters share one.
@@ -156,7 +160,7 @@ void ClosedLoop::prepare_as(double t, std::span<const double> x, Prepared& p) co
   using namespace plant_index;
   // The states the layout adds (make_state_layout): q_j for adaptive_integral, v_j for
   // super_twisting, the rotor speeds for dc_motor.
-  const ReachingLaw law = K::reaching_law(scenario_.controller.reaching_law);
+  const LawState law = K::law_state(law_state_);
   ControllerInputs& in = p.inputs;
   in.plant = x.data();
   // The order is that of the path an evaluation's time waits on (docs/performance.md
@@ -174,9 +178,9 @@ void ClosedLoop::prepare_as(double t, std::span<const double> x, Prepared& p) co
   in.trig.sth = std::sin(theta);
   in.trig.cth = std::cos(theta);
   in.filter = {x[12], x[13], x[14], x[15]};
-  if (law == ReachingLaw::kAdaptiveIntegral)
+  if (law == LawState::kGain)
     for (int j = 0; j < kChannelCount; ++j) in.q_state[j] = x[layout_.q_offset + j];
-  if (law == ReachingLaw::kSuperTwisting)
+  if (law == LawState::kIntegral)
     for (int j = 0; j < kChannelCount; ++j) in.v_state[j] = x[layout_.v_offset + j];
   p.rotors = {};
   if (K::actuator(scenario_.actuator.kind) == ActuatorKind::kDcMotor) {
@@ -199,7 +203,7 @@ template <class K>
 void ClosedLoop::derivatives(const Prepared& p, const Evaluation& e, std::span<const double> x,
                              std::span<double> dxdt) const {
   const ControlCommand& ctl = e.control;
-  const ReachingLaw law = K::reaching_law(scenario_.controller.reaching_law);
+  const LawState law = K::law_state(law_state_);
   plant_.derivatives<K>(x, p.inputs.trig, e.actuator.applied, e.actuator.residual, p.disturbance, dxdt);
 
   // Command filter (docs/model.md §4.1).
@@ -208,9 +212,9 @@ void ClosedLoop::derivatives(const Prepared& p, const Evaluation& e, std::span<c
   dxdt[14] = x[15];
   dxdt[15] = ctl.theta_f_ddot;
 
-  if (law == ReachingLaw::kAdaptiveIntegral)
+  if (law == LawState::kGain)
     for (int j = 0; j < kChannelCount; ++j) dxdt[layout_.q_offset + j] = p.control.q_dot[j];
-  if (law == ReachingLaw::kSuperTwisting)
+  if (law == LawState::kIntegral)
     for (int j = 0; j < kChannelCount; ++j) dxdt[layout_.v_offset + j] = ctl.v_dot[j];
   if (K::actuator(scenario_.actuator.kind) == ActuatorKind::kDcMotor)
     actuator_.rotor_derivatives(ctl.u, p.rotors, dxdt.subspan(layout_.rotor_offset, 4));
@@ -251,11 +255,21 @@ void ClosedLoop::rhs_reading_configuration(double t, std::span<const double> x, 
 namespace {
 
 constexpr std::size_t kActuatorCount = kActuatorNames.size(), kFrictionCount = kFrictionNames.size();
-constexpr std::size_t kConfigurationCount = kReachingLawNames.size() * kActuatorCount * kFrictionCount;
+constexpr std::size_t kConfigurationCount = BuiltinReachingLaws::size * kActuatorCount * kFrictionCount;
 
-// Configuration i: reaching law i / 6, actuator (i / 2) % 3, friction i % 2.
+// The I-th law of a list.
+template <std::size_t I, class List>
+struct LawAt;
+template <std::size_t I, class First, class... Rest>
+struct LawAt<I, ReachingLawList<First, Rest...>> : LawAt<I - 1, ReachingLawList<Rest...>> {};
+template <class First, class... Rest>
+struct LawAt<0, ReachingLawList<First, Rest...>> {
+  using type = First;
+};
+
+// Configuration i: built-in law i / 6, actuator (i / 2) % 3, friction i % 2.
 template <std::size_t I>
-using ChoiceAt = FixedChoice<static_cast<ReachingLaw>(I / (kActuatorCount * kFrictionCount)),
+using ChoiceAt = FixedChoice<typename LawAt<I / (kActuatorCount * kFrictionCount), BuiltinReachingLaws>::type,
                              static_cast<ActuatorKind>(I / kFrictionCount % kActuatorCount),
                              static_cast<Friction>(I % kFrictionCount)>;
 
@@ -270,11 +284,15 @@ constexpr std::array<ClosedLoop::Kernels, sizeof...(I)> ClosedLoop::kernel_table
 const ClosedLoop::Kernels& ClosedLoop::kernels_for(const Scenario& scenario) {
   static constexpr std::array<Kernels, kConfigurationCount> table =
       kernel_table(std::make_index_sequence<kConfigurationCount>{});
+  // A law added at run time: the right-hand side that reads the configuration.
+  static constexpr Kernels runtime{&ClosedLoop::prepare_as<RuntimeChoice>, &ClosedLoop::rhs_as<RuntimeChoice>,
+                                   &ClosedLoop::rhs_prepared_as<RuntimeChoice>};
   const auto law = static_cast<std::size_t>(scenario.controller.reaching_law);
   const auto actuator = static_cast<std::size_t>(scenario.actuator.kind);
   const auto friction = static_cast<std::size_t>(scenario.friction);
-  if (law >= kReachingLawNames.size() || actuator >= kActuatorCount || friction >= kFrictionCount)
+  if (actuator >= kActuatorCount || friction >= kFrictionCount || reaching_law_registry().find(scenario.controller.reaching_law) == nullptr)
     throw std::invalid_argument("ClosedLoop: reaching law, actuator or friction form out of range");
+  if (law >= BuiltinReachingLaws::size) return runtime;
   return table[(law * kActuatorCount + actuator) * kFrictionCount + friction];
 }
 

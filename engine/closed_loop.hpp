@@ -211,6 +211,7 @@ class ClosedLoop final : public OdeSystem {
   const HelixReference* helix_ = nullptr;
   const SinusoidalDisturbance* paper_disturbance_ = nullptr;
   double sin_yaw_ = 0.0, cos_yaw_ = 1.0;
+  LawState law_state_;        // the states of the reaching law
   bool analytic_jacobian_;    // has_jacobian()
   const Kernels* kernels_;    // of this scenario's configuration
 };
@@ -228,9 +229,9 @@ class SwitchedClosedLoop final : public SwitchedSystem {
     loop_.surface_rates(t, x, dxdt, S_dot);
   }
   std::unique_ptr<Point> point(double t, std::span<const double> x) const override;
-  // super_twisting has no first-order sliding mode (docs/model.md §4.6).
+  // super_twisting has no first-order sliding mode (docs/model.md §4.6): its law says so.
   bool first_order_sliding(std::size_t) const override {
-    return loop_.scenario().controller.reaching_law != ReachingLaw::kSuperTwisting;
+    return reaching_law_info(loop_.scenario().controller.reaching_law).first_order_sliding;
   }
 
  private:

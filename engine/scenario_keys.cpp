@@ -8,6 +8,7 @@
 #include <mutex>
 #include <set>
 
+#include "controllers/reaching_law.hpp"
 #include "integrators/registry.hpp"
 #include "models/disturbance.hpp"
 #include "models/reference.hpp"
@@ -215,8 +216,20 @@ void add_fixed_and_first_component_keys(std::deque<ScenarioKey>& keys, KeyTable&
   // [reference], [disturbance]
   add_component_keys(keys, table, /*with_kind_keys=*/true);
     // [controller]
-    choice("controller", "reaching_law", F, "reaching-law gain q_j (docs/model.md §4.3)", kReachingLawNames,
-           [](S s) { return &s.controller.reaching_law; });
+    {
+      ScenarioKey k = KeyBuilder::base("controller", "reaching_law", F,
+                                       "reaching-law gain q_j (docs/model.md §4.3, §4.6; a registry: docs/extending.md §4)");
+      k.type = KeyType::kChoice;
+      k.choices = [] { return reaching_law_registry().names(); };
+      k.get = [](const Scenario& s) -> KeyValue {
+        const ReachingLawInfo* law = reaching_law_registry().find(s.controller.reaching_law);
+        return law != nullptr ? law->name : std::to_string(static_cast<int>(s.controller.reaching_law));
+      };
+      k.set = [](S s, const KeyValue& v) {
+        s.controller.reaching_law = *reaching_law_registry().find(std::get<std::string>(v));
+      };
+      b.push(std::move(k));
+    }
     choice("controller", "switching", F, "switching function sw(S) (docs/model.md §4.2)", kSwitchingNames,
            [](S s) { return &s.controller.switching; });
     field("controller", "epsilon", P, "boundary-layer width of sat and tanh (units of S)",

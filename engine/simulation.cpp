@@ -295,6 +295,8 @@ RunResult integrate_scenario(const Scenario& scenario, const ClosedLoop& loop, R
   }
   const StopFunctions* stops = envelope.active() ? &envelope : nullptr;
   LoopObservers observers;
+  // Where a disturbance jumps (a step): the loop restarts the integrator there.
+  const std::vector<double> jumps = loop.discontinuities(0.0, scenario.t_final);
 
   if (sampled) {
     const SampledClosedLoop sampled_loop(loop, 1.0 / scenario.controller.sample_rate);
@@ -314,7 +316,8 @@ RunResult integrate_scenario(const Scenario& scenario, const ClosedLoop& loop, R
       observers.step = [&](double t, std::span<const double> x) {
         recorder.record_step_with(t, [&] { return loop.diagnostics_held(t, x, held_values()); });
       };
-    const LoopResult res = run_loop(*integrator, hooks.system(), stops, 0.0, x0, scenario.t_final, grid, hooks, observers);
+    const LoopResult res =
+        run_loop(*integrator, hooks.system(), stops, 0.0, x0, scenario.t_final, grid, hooks, observers, jumps);
     return recorder.finish({}, res.status, res.stats, hooks.samples());
   }
 
@@ -330,11 +333,13 @@ RunResult integrate_scenario(const Scenario& scenario, const ClosedLoop& loop, R
         const SwitchValues values = to_values(hooks.switch_values(t, x));
         recorder.record_step(t, x, &values);
       };
-    LoopResult res = run_loop(*integrator, hooks.system(), stops, 0.0, x0, scenario.t_final, grid, hooks, observers);
-    if (res.status.code == RunStatus::Code::kZeno && scenario.controller.reaching_law == ReachingLaw::kSuperTwisting)
-      res.status.message +=
-          " (super_twisting: S_j = 0 is a second-order sliding set; simulate it with switching_mode = \"smooth\" or "
-          "a sampled controller, controller.sample_rate > 0)";
+    LoopResult res =
+        run_loop(*integrator, hooks.system(), stops, 0.0, x0, scenario.t_final, grid, hooks, observers, jumps);
+    if (const ReachingLawInfo& law = reaching_law_info(scenario.controller.reaching_law);
+        res.status.code == RunStatus::Code::kZeno && !law.first_order_sliding)
+      res.status.message += " (" + law.name +
+                            ": S_j = 0 is a second-order sliding set; simulate it with switching_mode = \"smooth\" "
+                            "or a sampled controller, controller.sample_rate > 0)";
     return recorder.finish(hooks.events(), res.status, res.stats);
   }
 
@@ -344,7 +349,7 @@ RunResult integrate_scenario(const Scenario& scenario, const ClosedLoop& loop, R
   observers.output = [&](double t, std::span<const double> x) { recorder.record(t, x, nullptr); };
   if (options.record_steps)
     observers.step = [&](double t, std::span<const double> x) { recorder.record_step(t, x, nullptr); };
-  const LoopResult res = run_loop(*integrator, loop, stops, 0.0, x0, scenario.t_final, grid, plain, observers);
+  const LoopResult res = run_loop(*integrator, loop, stops, 0.0, x0, scenario.t_final, grid, plain, observers, jumps);
   return recorder.finish({}, res.status, res.stats);
 }
 

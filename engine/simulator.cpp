@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <optional>
 
 #include "integrators/session.hpp"
@@ -76,7 +77,7 @@ RunStatus run_failure(const Integrator& integrator, const Advance& advance, cons
 
 LoopResult run_loop(const Integrator& integrator, const OdeSystem& system, const StopFunctions* stops, double t0,
                     std::span<const double> x0, double t_end, std::span<const double> output_times, LoopHooks& hooks,
-                    const LoopObservers& observers) {
+                    const LoopObservers& observers, std::span<const double> jumps) {
   std::optional<StoppableSystem> stoppable;
   if (stops != nullptr) stoppable.emplace(system, *stops);
   const OdeSystem& integrated = stops != nullptr ? static_cast<const OdeSystem&>(*stoppable) : system;
@@ -109,12 +110,20 @@ LoopResult run_loop(const Integrator& integrator, const OdeSystem& system, const
   recorder.outputs_at(t, x);
   recorder.step(t, x);
 
+  std::size_t next_jump = 0;
   for (;;) {
+    while (next_jump < jumps.size() && jumps[next_jump] <= t) ++next_jump;
     const double sample = hooks.next_sample(t);
-    const bool at_sample = sample <= t_end;
-    const double boundary = at_sample ? sample : t_end;
-    recorder.set_sample_boundary(at_sample ? std::optional<double>(boundary) : std::nullopt);
-    const Advance advance = session->advance_to(boundary);
+    const double jump = next_jump < jumps.size() && jumps[next_jump] < t_end ? jumps[next_jump]
+                                                                              : std::numeric_limits<double>::infinity();
+    const bool at_sample = sample <= t_end && sample <= jump;
+    const bool at_jump = jump < t_end && jump < sample;
+    const double boundary = at_sample ? sample : at_jump ? jump : t_end;
+    recorder.set_sample_boundary(at_sample || at_jump ? std::optional<double>(boundary) : std::nullopt);
+    // A segment that ends at a jump ends one ulp before it, so that no evaluation of it
+    // sees the value from the jump on (a step disturbance is right-continuous); the next
+    // segment starts at the jump itself, from that state (the gap moves it by |f| ulp(t)).
+    const Advance advance = session->advance_to(at_jump ? std::nextafter(boundary, -HUGE_VAL) : boundary);
     if (advance.outcome == Advance::Outcome::kFailed)
       return end(run_failure(integrator, advance, session->stats(), t_end, hooks), session->stats());
     t = advance.t;
@@ -130,6 +139,14 @@ LoopResult run_loop(const Integrator& integrator, const OdeSystem& system, const
       continue;
     }
 
+    if (at_jump) {  // the right-hand side jumps here: the integrator restarts
+      t = boundary;
+      if (std::optional<RunStatus> status = hooks.on_jump(t, x)) return end(*status, session->stats());
+      session->reset(t, x, IntegratorSession::Restart::kKeepStep);
+      recorder.outputs_at(t, x);
+      recorder.step(t, x);  // the new segment's start, one ulp after the last one's end
+      continue;
+    }
     if (!at_sample) return end(RunStatus::success(t), session->stats());
     // The deadline, before the sample is taken (a run of many short segments spends its
     // time there too).

@@ -38,6 +38,11 @@ class LoopHooks {
   // and what the system holds. A status ends the run there (nothing is sampled).
   virtual std::optional<RunStatus> on_sample(double /*t*/, std::vector<double>& /*x*/) { return std::nullopt; }
 
+  // At a time where the system's right-hand side jumps (a disturbance's step, a
+  // breakpoint given to run_loop), before the integrator restarts there: the hook may
+  // re-decide its mode (event mode checks every sliding channel). A status ends the run.
+  virtual std::optional<RunStatus> on_jump(double /*t*/, std::span<const double> /*x*/) { return std::nullopt; }
+
   // A root function of the system itself (not a stop function) crossed zero at (t, x),
   // roots_found[k] != 0 for those that did. The hook changes the system's mode and the
   // integrator restarts at (t, x); or a status ends the run there.
@@ -71,13 +76,15 @@ struct LoopResult {
 
 // Integrates `system` from (t0, x0) to t_end with a session of `integrator` (its options'
 // step budget and deadline are the whole run's), calling the hooks. Output times must be
-// non-decreasing in [t0, t_end]; an output time equal to a sample instant is recorded
-// after the sample, one equal to a root before the hook acts. With stop functions, the
-// run ends with their status when one falls (the roots after the system's own). Every
-// failure, numerical or a limit, ends the run with a status (never a throw); what was
-// reached is delivered.
+// non-decreasing in [t0, t_end]; an output time equal to a sample instant (or a jump) is
+// recorded after the integrator restarts there, one equal to a root before the hook acts.
+// `jumps`: increasing times in (t0, t_end) where the right-hand side is discontinuous
+// (ClosedLoop::discontinuities): each ends an integration segment, and the integrator
+// restarts there. With stop functions, the run ends with their status when one falls
+// (the roots after the system's own). Every failure, numerical or a limit, ends the run
+// with a status (never a throw); what was reached is delivered.
 LoopResult run_loop(const Integrator& integrator, const OdeSystem& system, const StopFunctions* stops, double t0,
                     std::span<const double> x0, double t_end, std::span<const double> output_times, LoopHooks& hooks,
-                    const LoopObservers& observers);
+                    const LoopObservers& observers, std::span<const double> jumps = {});
 
 }  // namespace quadsim

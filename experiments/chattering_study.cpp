@@ -84,7 +84,7 @@ class Progress {
   const char* what_;
 };
 
-std::string law_name(ReachingLaw law) { return std::string(kReachingLawNames[static_cast<int>(law)]); }
+std::string law_name(ReachingLaw law) { return std::string(reaching_law_name(law)); }
 
 std::string num(double v, const char* spec = "{:.3g}") { return std::isfinite(v) ? fmt::format(fmt::runtime(spec), v) : "-"; }
 

@@ -101,7 +101,7 @@ int main(int argc, char** argv) {
                                   ReachingLaw::kAdaptiveIntegral}) {
       Scenario sc = base.scenario;
       sc.controller.reaching_law = law;
-      runs.push_back({std::string(kReachingLawNames[static_cast<int>(law)]), sc, {}});
+      runs.push_back({std::string(reaching_law_name(law)), sc, {}});
     }
     if (!no_event_run) {
       Scenario sc = base.scenario;

@@ -3,6 +3,7 @@
 // needs to know what an integrator is (adaptive or fixed-step, its order, whether it
 // uses a Jacobian) asks here instead of comparing names.
 
+#include <deque>
 #include <memory>
 #include <span>
 #include <string>
@@ -23,8 +24,16 @@ struct IntegratorInfo {
   std::unique_ptr<Integrator> (*make)(const IntegratorOptions&) = nullptr;
 };
 
-// Every integrator, in documentation order: cvode_bdf, cvode_adams, rk45, rk4.
-std::span<const IntegratorInfo> integrator_registry();
+// Every integrator, in documentation order: cvode_bdf, cvode_adams, rk45, rk4, then those
+// added. The entries never move (a reference to one stays valid).
+const std::deque<IntegratorInfo>& integrator_registry();
+
+// Adds an integrator (docs/extending.md §5): its name becomes a value of integrator.name
+// (name, method and library are views: of string literals, or of text that outlives the
+// process's runs).
+// Throws std::invalid_argument for a name taken, not a lower-case identifier, or no make.
+// Before the runs that use it, not while another thread reads the registry.
+void add_integrator(IntegratorInfo info);
 
 // nullptr for an unknown name.
 const IntegratorInfo* find_integrator(std::string_view name);

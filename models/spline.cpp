@@ -88,6 +88,11 @@ void InterpolatingSpline::evaluate(double t, std::span<double> out) const {
   const auto it = std::upper_bound(t_.begin(), t_.end(), t);
   const std::size_t i = std::min<std::size_t>(static_cast<std::size_t>(std::max<std::ptrdiff_t>(it - t_.begin() - 1, 0)),
                                               t_.size() - 2);
+  evaluate_piece(i, t, out);
+}
+
+void InterpolatingSpline::evaluate_piece(std::size_t i, double t, std::span<double> out) const {
+  std::fill(out.begin(), out.end(), 0.0);
   const double span = t_[i + 1] - t_[i];
   const double s = (t - t_[i]) / span;
   const int m = 2 * k_;

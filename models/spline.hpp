@@ -25,6 +25,9 @@ class InterpolatingSpline {
   // out[m] = d^m y / dt^m at t for m < out.size() (at most 2k - 1 derivatives).
   void evaluate(double t, std::span<double> out) const;
   double value(double t) const;
+  // The polynomial of segment i (of knots().size() - 1) and its derivatives at t, also
+  // outside the segment: for checking the joins.
+  void evaluate_piece(std::size_t i, double t, std::span<double> out) const;
 
   int degree() const { return 2 * k_ - 1; }
   const std::vector<double>& knots() const { return t_; }

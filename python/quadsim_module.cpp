@@ -512,7 +512,7 @@ std::string run_repr(const RunPtr& run) {
   const auto& c = run->scenario.controller;
   return fmt::format("<quadsim.Run '{}': {}, {} samples, t = {:g} .. {:g} s; {} / {} / {}, {}>", run_label(run),
                      status_name(r.status.code), r.t.size(), r.t.empty() ? 0.0 : r.t.front(),
-                     r.t.empty() ? 0.0 : r.t.back(), kReachingLawNames[static_cast<int>(c.reaching_law)],
+                     r.t.empty() ? 0.0 : r.t.back(), reaching_law_name(c.reaching_law),
                      kSwitchingNames[static_cast<int>(c.switching)],
                      kSwitchingModeNames[static_cast<int>(c.switching_mode)], run->scenario.integrator);
 }

@@ -80,6 +80,20 @@ std::optional<RunStatus> SwitchingHooks::on_root(double t, std::span<const doubl
   return std::nullopt;
 }
 
+std::optional<RunStatus> SwitchingHooks::on_jump(double t, std::span<const double> x) {
+  // The right-hand side jumped: a sliding channel's equivalent value may now lie beyond
+  // +-1 (it leaves), and every switching channel restarts on its side.
+  const std::size_t n_surf = system_.surface_count();
+  std::vector<double> S(n_surf);
+  system_.surfaces(t, x, S);
+  rules_.check_sliding(t, x, mode_, events_);
+  for (std::size_t j = 0; j < n_surf; ++j)
+    if (!mode_.sliding[j]) rules_.arm(mode_, j, S[j]);
+  last_restart_t_ = t;
+  moded_.set_mode(mode_);
+  return std::nullopt;
+}
+
 std::string SwitchingHooks::context() const { return fmt::format(" (event mode, after {} events)", events_.size()); }
 
 void SwitchingHooks::finish(IntegratorStats& stats) const {

@@ -33,6 +33,7 @@ class SwitchingHooks final : public LoopHooks {
 
   std::optional<RunStatus> on_start(double t0, std::vector<double>& x) override;
   std::optional<RunStatus> on_root(double t, std::span<const double> x, std::span<const int> roots_found) override;
+  std::optional<RunStatus> on_jump(double t, std::span<const double> x) override;
   std::string context() const override;
   void finish(IntegratorStats& stats) const override;
 

@@ -2,6 +2,7 @@
 
 #include "integrators/registry.hpp"
 #include "io/run_schema.hpp"
+#include "analysis/metric_registry.hpp"
 #include "config/attributes.hpp"
 
 #include <fmt/format.h>
@@ -84,11 +85,6 @@ void add_metric(Attributes& attrs, const std::string& name, std::optional<std::v
   attrs.emplace_back(key + ".reason", reason);
 }
 
-template <std::size_t N>
-std::optional<std::vector<double>> values_of(const std::optional<std::array<double, N>>& a) {
-  if (!a) return std::nullopt;
-  return std::vector<double>(a->begin(), a->end());
-}
 
 }  // namespace
 
@@ -98,7 +94,7 @@ Attributes run_attributes(const Scenario& scenario, const RunResult& run) {
   const auto& c = scenario.controller;
   Attributes attrs = {
       {"controller", std::string("backstepping_smc")},
-      {"reaching_law", std::string(kReachingLawNames[static_cast<int>(c.reaching_law)])},
+      {"reaching_law", std::string(reaching_law_name(c.reaching_law))},
       {"switching", std::string(kSwitchingNames[static_cast<int>(c.switching)])},
       {"switching_mode", std::string(kSwitchingModeNames[static_cast<int>(c.switching_mode)])},
       {"epsilon", c.epsilon},
@@ -112,23 +108,11 @@ Attributes run_attributes(const Scenario& scenario, const RunResult& run) {
   attrs.insert(attrs.end(), keys.begin(), keys.end());
   attrs.emplace_back("step_budget", step_budget(scenario));
 
-  const SummaryMetrics m = summary_metrics(run, scenario);
-  // metrics.window, the window the metrics are taken on, is among the configuration's keys.
-  const auto& tr = m.tracking;
-  add_metric(attrs, "rms_position_error", tr ? std::optional(std::vector{tr->position.rms}) : std::nullopt, 1,
-             m.tracking_reason);
-  add_metric(attrs, "max_position_error", tr ? std::optional(std::vector{tr->position.max}) : std::nullopt, 1,
-             m.tracking_reason);
-  add_metric(attrs, "rms_error_xyz", tr ? std::optional(std::vector{tr->x.rms, tr->y.rms, tr->z.rms}) : std::nullopt,
-             3, m.tracking_reason);
-  const auto& ch = m.chattering;
-  add_metric(attrs, "control_total_variation_per_s",
-             ch ? values_of(std::optional(ch->control_total_variation_per_s)) : std::nullopt, 4, m.chattering_reason);
-  add_metric(attrs, "surface_zero_crossings_per_s",
-             ch ? values_of(std::optional(ch->surface_zero_crossings_per_s)) : std::nullopt, 6, m.chattering_reason);
-  add_metric(attrs, "control_energy_share_above_5Hz", values_of(m.high_frequency_share), 4, m.high_frequency_reason);
-  if (scenario.controller.switching_mode == SwitchingMode::kEvent)
-    add_metric(attrs, "sliding_time_fraction", values_of(m.sliding_time_fraction), 6, m.sliding_reason);
+  // metrics.window, the window the metrics are taken on, is among the configuration's
+  // keys; the metrics are the registry's (analysis/metric_registry.hpp).
+  for (const ComputedMetric& m : compute_metrics(scenario, run))
+    add_metric(attrs, m.info->name, m.value.values.empty() ? std::nullopt : std::optional(m.value.values),
+               m.info->size, m.value.reason);
 
   if (run.fixed_step) {
     attrs.emplace_back("fixed_step.stable_h", run.fixed_step->stable_h);
@@ -167,7 +151,7 @@ std::string run_summary(const std::string& name, const Scenario& scenario, const
   const auto& s = scenario;
   std::string out;
   out += fmt::format("run {}: {} / {} / {} (eps {:g}, {}), integrator {} (rtol {:g}, atol {:g}{})\n", name,
-                     kReachingLawNames[static_cast<int>(s.controller.reaching_law)],
+                     reaching_law_name(s.controller.reaching_law),
                      kSwitchingNames[static_cast<int>(s.controller.switching)],
                      kSwitchingModeNames[static_cast<int>(s.controller.switching_mode)], s.controller.epsilon,
                      kActuatorNames[static_cast<int>(s.actuator.kind)], s.integrator, s.integrator_options.rtol,
