@@ -923,6 +923,9 @@ ValueError, with the command line's one-line message.)doc";
       .def_readonly("type", &config::ConfigKeyInfo::type, "float, integer, one of ..., array of N floats")
       .def_readonly("default", &config::ConfigKeyInfo::default_value, "the default as TOML text")
       .def_readonly("doc", &config::ConfigKeyInfo::doc, "what the key means, with its unit")
+      .def_readonly("alias", &config::ConfigKeyInfo::alias,
+                    "a documented alias (sets the key alias_of names; never written)")
+      .def_readonly("alias_of", &config::ConfigKeyInfo::alias_of, "the key an alias sets")
       .def("__repr__", [](const config::ConfigKeyInfo& k) {
         return fmt::format("<quadsim.KeyInfo {} ({}, default {})>", k.name, k.type, k.default_value);
       });

@@ -155,3 +155,116 @@ def test_values_without_a_toml_form_and_unknown_keys():
         quadsim.Config("no/such/file.toml")
     with pytest.raises(TypeError):
         quadsim.Config(3.0)
+
+
+# ---- the configuration layer's Python back end (docs/configuration.md §1) --------------
+
+def _other_value(key, current):
+    """A value of the key's type other than its default that passes its check."""
+    if key.name == "metrics.window":
+        return [1.5, 3.25]
+    if key.type.startswith("one of "):
+        choices = key.type[len("one of "):].split(", ")
+        return next(c for c in choices if c != current)
+    if key.type == "string":
+        return "some/file.csv"
+    if key.type == "integer":
+        return current + 3
+    if key.type == "float":
+        return current * 1.3 + 0.1 if "> 0" in key.doc or current > 0 else current + 0.1
+    values = list(current) or [0.0, 0.0, 0.0]
+    return [v * 1.3 + 0.1 + 0.01 * i if v > 0 else v + 0.1 + 0.01 * i for i, v in enumerate(values)]
+
+
+def _flatten(d, prefix=""):
+    for k, v in d.items():
+        name = f"{prefix}.{k}" if prefix else k
+        if isinstance(v, dict):
+            yield from _flatten(v, name)
+        else:
+            yield name, v
+
+
+def _kind_key(name):
+    parts = name.split(".")
+    if parts[0] == "reference" and parts[1] != "kind":
+        return "reference.kind", parts[1]
+    if parts[0] == "disturbance" and parts[2] != "kind":
+        return f"disturbance.{parts[1]}.kind", parts[2]
+    return None, None
+
+
+def test_every_key_round_trips_through_python_objects():
+    checked = 0
+    for key in quadsim.list_keys():
+        if key.alias:
+            continue
+        c = quadsim.Config()
+        kind_key, kind = _kind_key(key.name)
+        if kind_key:
+            c.set(kind_key, kind)
+        try:
+            value = _other_value(key, c.get(key.name))
+            c.set(key.name, value)
+        except quadsim.ConfigError:
+            value = _other_value(key, c.get(key.name)) if key.type != "float" else c.get(key.name) + 0.1
+            c.set(key.name, value)
+        got = c.get(key.name)
+        assert got == value, key.name
+        # to_dict's nested values set back one by one (a lone component parameter need
+        # not validate, e.g. a table without samples): the same configuration.
+        rebuilt = quadsim.Config()
+        for name, v in _flatten(c.to_dict()):
+            rebuilt.set(name, v)
+        assert rebuilt == c, key.name
+        again = pickle.loads(pickle.dumps(c))
+        assert again == c and again.get(key.name) == value, key.name
+        checked += 1
+    assert checked > 150
+
+
+def test_a_dict_with_numpy_arrays_sets_the_scenario_of_the_toml_text():
+    times = np.array([0.0, 4.0, 8.0, 12.0])
+    from_dict = quadsim.Config({
+        "reference": {"kind": "waypoints",
+                      "waypoints": {"times": times, "x": np.array([0, 0, 2, 2]), "y": np.zeros(4),
+                                    "z": np.array([0.0, 2.0, 2.0, 0.0])}},
+        "disturbance": {"all": {"kind": "none"},
+                        "x": {"kind": "sum_of_sines", "sum_of_sines": {"rms": np.float64(0.5), "seed": np.int64(7)}}},
+        "controller.c[3]": 3,
+    })
+    text = """
+[reference]
+kind = "waypoints"
+waypoints.times = [0.0, 4.0, 8.0, 12.0]
+waypoints.x = [0, 0, 2, 2]
+waypoints.y = [0.0, 0.0, 0.0, 0.0]
+waypoints.z = [0.0, 2.0, 2.0, 0.0]
+[disturbance]
+all.kind = "none"
+x.kind = "sum_of_sines"
+x.sum_of_sines.rms = 0.5
+x.sum_of_sines.seed = 7
+[controller]
+"c[3]" = 3
+"""
+    assert from_dict == quadsim.Config.from_toml(text)
+    assert from_dict["reference.waypoints.times"] == [0.0, 4.0, 8.0, 12.0]
+    assert from_dict["controller.c[3]"] == 3.0
+    assert from_dict.to_dict()["reference"]["waypoints"]["x"] == [0.0, 0.0, 2.0, 2.0]
+
+
+def test_cyclic_and_deep_values_are_refused_not_crashed():
+    cyclic = []
+    cyclic.append(cyclic)
+    with pytest.raises(quadsim.ConfigError, match="contains itself"):
+        quadsim.Config({"controller": {"c": cyclic}})
+    looped = {}
+    looped["controller"] = looped
+    with pytest.raises(quadsim.ConfigError, match="contains itself"):
+        quadsim.Config(looped)
+    deep = [1.0]
+    for _ in range(100000):
+        deep = [deep]
+    with pytest.raises(quadsim.ConfigError, match="nested more than"):
+        quadsim.Config().set("controller.c", deep)
