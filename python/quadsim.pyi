@@ -38,6 +38,11 @@ class KeyInfo:
         """the default as TOML text"""
     @property
     def doc(self) -> str: ...
+    @property
+    def alias(self) -> bool:
+        """a documented alias (it sets alias_of's key; never written)"""
+    @property
+    def alias_of(self) -> str: ...
 
 def list_keys() -> list[KeyInfo]:
     """Every configuration key in documentation order."""
