@@ -122,7 +122,7 @@ void BM_PaperScenarioOutput(benchmark::State& state, Output output, const std::s
   IntegratorStats stats;
   for (auto _ : state) {
     RunOptions options;
-    cli::keep_metrics_window(cfg.scenario, options);
+    ensemble::keep_metrics_window(cfg.scenario, options);
     if (output != Output::kDiscarded) {
       // A new file each time, as `--out f.h5` writes one: deleting the previous file is
       // the file system's work of --overwrite, not of writing results, and stays untimed.
@@ -131,26 +131,26 @@ void BM_PaperScenarioOutput(benchmark::State& state, Output output, const std::s
       state.ResumeTiming();
     }
     if (output == Output::kBareHdf5) {
-      bench::BareHdf5Writer writer(path, "run", cli::program_file_attributes(cfg, "simulate"));
+      bench::BareHdf5Writer writer(path, "run", ensemble::program_file_attributes(cfg, "simulate"));
       options.sink = &writer;
       const RunResult run = simulate(cfg.scenario, options);
-      writer.finish(run_group_attributes(run, cli::run_attributes(cfg.scenario, run)));
+      writer.finish(run_group_attributes(run, ensemble::run_attributes(cfg.scenario, run)));
       stats = run.stats;
     } else if (output == Output::kHdf5) {
       ResultsFile results = ResultsFile::create(path, /*overwrite=*/true);
       results.set_compression(0);
-      results.set_file_attributes(cli::program_file_attributes(cfg, "simulate"));
+      results.set_file_attributes(ensemble::program_file_attributes(cfg, "simulate"));
       RunStreamWriter writer(results, "run", false, false);
       options.sink = &writer;
       const RunResult run = simulate(cfg.scenario, options);
-      writer.finish(run, cli::run_attributes(cfg.scenario, run));
+      writer.finish(run, ensemble::run_attributes(cfg.scenario, run));
       results.commit();
       stats = run.stats;
     } else {
       DiscardingSink sink;
       options.sink = &sink;
       const RunResult run = simulate(cfg.scenario, options);
-      const Attributes attributes = cli::run_attributes(cfg.scenario, run);
+      const Attributes attributes = ensemble::run_attributes(cfg.scenario, run);
       benchmark::DoNotOptimize(attributes.data());
       stats = run.stats;
     }
@@ -179,10 +179,10 @@ BENCHMARK_CAPTURE(BM_PaperScenarioOutput, bare_hdf5_cvode_bdf, Output::kBareHdf5
 void BM_ResultsWriteOnly(benchmark::State& state, Output output) {
   const config::LoadedConfig cfg = config::load_config(std::nullopt, {"integrator.name=rk45"});
   RunOptions options;
-  cli::keep_metrics_window(cfg.scenario, options);
+  ensemble::keep_metrics_window(cfg.scenario, options);
   const RunResult run = simulate(cfg.scenario, options);
-  const Attributes run_attrs = cli::run_attributes(cfg.scenario, run);
-  const Attributes file_attrs = cli::program_file_attributes(cfg, "simulate");
+  const Attributes run_attrs = ensemble::run_attributes(cfg.scenario, run);
+  const Attributes file_attrs = ensemble::program_file_attributes(cfg, "simulate");
   const std::filesystem::path dir =
       std::filesystem::temp_directory_path() / ("quadsim_bench_write_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);

@@ -3,7 +3,7 @@
 # What the binaries share: reporting, plotting, exit codes, their common options.
 quadsim_library(cli common/reporting.cpp common/plotting.cpp common/interrupts.cpp common/progress.cpp
   common/allocator.cpp)
-target_link_libraries(quadsim_cli PUBLIC quadsim::config quadsim::engine quadsim::io quadsim::analysis CLI11::CLI11
+target_link_libraries(quadsim_cli PUBLIC quadsim::ensemble quadsim::config quadsim::engine quadsim::io quadsim::analysis CLI11::CLI11
   PRIVATE ${QUADSIM_FMT})
 # Binaries find their plotting scripts next to them when installed (PREFIX/bin ->
 # PREFIX/share/quadsim/scripts), else in the source tree they were built from.
@@ -24,11 +24,9 @@ quadsim_program(ivp_testset)
 # chattering_study runs its cells on a pool of threads.
 target_link_libraries(chattering_study PRIVATE Threads::Threads)
 
-# sweep: the runner is a library of its own, for the binary and the tests.
-quadsim_library(sweep_runner sweep/sweep_job.cpp sweep/runner.cpp sweep/progress.cpp)
-target_link_libraries(quadsim_sweep_runner PUBLIC quadsim::cli Threads::Threads PRIVATE ${QUADSIM_FMT})
+# sweep: the runner is the ensemble library's (ensemble/); the binary adds its signals and MPI.
 add_executable(sweep sweep.cpp)
-target_link_libraries(sweep PRIVATE quadsim::sweep_runner ${QUADSIM_FMT})
+target_link_libraries(sweep PRIVATE quadsim::cli ${QUADSIM_FMT})
 # Across ranks when MPI is there (Debian: libopenmpi-dev, openmpi-bin).
 if(MPI_CXX_FOUND)
   target_sources(sweep PRIVATE sweep/mpi_workers.cpp)

@@ -226,7 +226,7 @@ int accuracy_orders(const config::LoadedConfig& base, bool quick, unsigned threa
 
   ResultsFile file = create_results(out, overwrite);
   file.set_compression(compression);
-  Attributes attrs = program_file_attributes(base, "chattering_study");
+  Attributes attrs = ensemble::program_file_attributes(base, "chattering_study");
   attrs.emplace_back("study.mode", std::string("accuracy_orders"));
   attrs.emplace_back("study.quick", static_cast<long>(quick));
   file.set_file_attributes(attrs);
@@ -413,7 +413,7 @@ int main(int argc, char** argv) {
 
     ResultsFile results = create_results(out, overwrite);
     results.set_compression(compression);
-    Attributes attrs = program_file_attributes(base, "chattering_study");
+    Attributes attrs = ensemble::program_file_attributes(base, "chattering_study");
     attrs.emplace_back("study.mode", std::string("grid"));
     attrs.emplace_back("study.quick", static_cast<long>(quick));
     std::vector<std::string> law_names, treatment_names, setting_names;

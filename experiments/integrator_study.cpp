@@ -252,7 +252,7 @@ int main(int argc, char** argv) {
     print_row(ref_row, event);
     if (!ref.ok()) throw std::runtime_error("the reference run failed (" + ref.status.text() + "): no accuracy to report");
     {
-      Attributes attrs = run_attributes(ref_scenario, ref_run);
+      Attributes attrs = ensemble::run_attributes(ref_scenario, ref_run);
       for (auto& a : study_attributes(ref_row)) attrs.push_back(std::move(a));
       write_run(results, "reference", ref_run, attrs, event);
     }
@@ -264,7 +264,7 @@ int main(int argc, char** argv) {
       RunResult run = run_with_progress(run_name(setting), sc);
       summaries.push_back(summarize(setting, sc, run, &ref_run, &ref));
       print_row(summaries.back(), event);
-      Attributes attrs = run_attributes(sc, run);
+      Attributes attrs = ensemble::run_attributes(sc, run);
       for (auto& a : study_attributes(summaries.back())) attrs.push_back(std::move(a));
       write_run(results, summaries.back().name, run, attrs, event);
       run.step_t = {};
@@ -276,7 +276,7 @@ int main(int argc, char** argv) {
     const Verdict conclusion = verdict({summaries, runs, ref, ref_run, ref_scenario, integrators, event});
     fmt::print("\n{}", conclusion.text);
 
-    Attributes file_attrs = program_file_attributes(base, "integrator_study");
+    Attributes file_attrs = ensemble::program_file_attributes(base, "integrator_study");
     file_attrs.emplace_back("study.integrators", fmt::format("{}", fmt::join(integrators, ",")));
     file_attrs.emplace_back("study.rtols", rtols);
     file_attrs.emplace_back("study.rk4_steps", rk4_steps);

@@ -135,9 +135,9 @@ int main(int argc, char** argv) {
 
     ResultsFile results = create_results(out, overwrite);
     results.set_compression(compression);
-    Attributes file_attrs = program_file_attributes(base, "paper_reproduction");
+    Attributes file_attrs = ensemble::program_file_attributes(base, "paper_reproduction");
     results.set_file_attributes(file_attrs);
-    for (const auto& r : runs) write_run(results, r.name, r.scenario, r.result);
+    for (const auto& r : runs) ensemble::write_run(results, r.name, r.scenario, r.result);
     results.commit();
     print_table(runs, std::cout);
     fmt::print("wrote {} (runs: /runs/<name> above)\n", out.string());

@@ -52,26 +52,26 @@ int main(int argc, char** argv) {
     // horizon); the run keeps only the metrics window, for the summary and attributes.
     ResultsFile results = create_results(out_path, overwrite);
     results.set_compression(compression);
-    Attributes file_attrs = program_file_attributes(cfg, "simulate");
+    Attributes file_attrs = ensemble::program_file_attributes(cfg, "simulate");
     results.set_file_attributes(file_attrs);
     RunStreamWriter writer(results, run_name, record_steps,
                            cfg.scenario.controller.switching_mode == SwitchingMode::kEvent);
     RunOptions options;
     options.record_steps = record_steps;
     options.sink = &writer;
-    keep_metrics_window(cfg.scenario, options);
+    ensemble::keep_metrics_window(cfg.scenario, options);
     RunResult run;
     {
       ProgressLine progress("simulate", cfg.scenario.t_final, progress_wanted(quiet));
       options.progress = progress.clock();
       run = simulate(cfg.scenario, options);
     }
-    writer.finish(run, run_attributes(cfg.scenario, run));
+    writer.finish(run, ensemble::run_attributes(cfg.scenario, run));
     results.commit();
 
     if (!quiet) {
-      const RecordExtent extent{writer.rows(), writer.first_t(), writer.last_t()};
-      std::cout << run_summary(run_name, cfg.scenario, run, &extent);
+      const ensemble::RecordExtent extent{writer.rows(), writer.first_t(), writer.last_t()};
+      std::cout << ensemble::run_summary(run_name, cfg.scenario, run, &extent);
       std::cout << "  wrote " << out_path << " (/runs/" << run_name << ")" << std::endl;
     }
     report_failure("simulate", run_name, run);

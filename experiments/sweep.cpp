@@ -5,20 +5,55 @@
 //         [--csv FILE.csv] [--quiet]
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <unistd.h>
 
+#include <optional>
+#include <fmt/format.h>
+
+#include <csignal>
+#include <cstdio>
 #include <iostream>
 #include <thread>
 
 #include "experiments/common/reporting.hpp"
 #include "config/sweep.hpp"
-#include "experiments/sweep/runner.hpp"
-#include "experiments/sweep/sweep_job.hpp"
+#include "ensemble/runner.hpp"
+#include "ensemble/sweep_job.hpp"
 #ifdef QUADSIM_WITH_MPI
 #include "experiments/sweep/mpi_workers.hpp"
 #endif
 
 using namespace quadsim;
 using namespace quadsim::cli;
+using namespace quadsim::ensemble;
+
+namespace {
+
+// SIGINT and SIGTERM stop the sweep (docs/sweeps.md §6): the handler records the signal,
+// the runner polls it (SweepHooks::stop_requested), keeps every finished row and stops;
+// the program then says so and exits with 128 + the signal (130, 143).
+volatile std::sig_atomic_t g_stop_signal = 0;
+extern "C" void on_stop_signal(int signal) { g_stop_signal = signal; }
+
+void install_stop_handlers() {
+  struct sigaction action {};
+  action.sa_handler = on_stop_signal;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+}
+
+// The runner's text to stdout and stderr, its stop to the signals.
+SweepHooks binary_hooks() {
+  SweepHooks hooks;
+  hooks.stop_requested = [] { return g_stop_signal != 0; };
+  hooks.write = [](const std::string& text) { std::cout << text << std::flush; };
+  hooks.write_error = [](const std::string& text) { std::cerr << text << std::flush; };
+  hooks.terminal = ::isatty(STDERR_FILENO) == 1;
+  return hooks;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
 #ifdef QUADSIM_WITH_MPI
@@ -63,14 +98,33 @@ int main(int argc, char** argv) {
     check_output(options);
     const SweepJob job = make_sweep_job(config::load_sweep_file(spec_path, overrides));
     install_stop_handlers();
+    const SweepHooks hooks = binary_hooks();
+    options.hooks = &hooks;
+    RemoteWorkers* remote = nullptr;
 #ifdef QUADSIM_WITH_MPI
+    std::optional<MpiWorkers> mpi_workers;
     if (mpi.size() > 1) {
       mpi.start(job, threads);
-      MpiWorkers remote(mpi, options.threads);
-      return run_sweep(job, options, &remote);
+      remote = &mpi_workers.emplace(mpi, options.threads);
     }
 #endif
-    return run_sweep(job, options);
+    try {
+      return run_sweep(job, options, remote);
+    } catch (const SweepInterrupted& stop) {
+      const int signal = g_stop_signal;
+      const char* name = signal == SIGINT ? "SIGINT" : "SIGTERM";
+      if (stop.finalizing)
+        std::cerr << fmt::format("sweep: stopped by {} while keeping trajectories; every row is in {}: run the same "
+                                 "command with --resume to finish it\n",
+                                 name, options.out.string());
+      else
+        std::cerr << fmt::format("sweep: stopped by {} after {} of {} runs; {} keeps them: run the same command "
+                                 "with --resume to continue\n",
+                                 name, stop.done, stop.total, options.out.string());
+      std::fflush(nullptr);
+      if (remote != nullptr) remote->abort(128 + signal);
+      return 128 + signal;
+    }
   });
 #ifdef QUADSIM_WITH_MPI
   mpi.cancel(code);  // the other ranks end with the same code if they never started

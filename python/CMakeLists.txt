@@ -5,7 +5,7 @@
 # NO_EXTRAS: no link-time optimisation (of one file over libraries built without it).
 pybind11_add_module(quadsim_python MODULE NO_EXTRAS quadsim_module.cpp)
 set_target_properties(quadsim_python PROPERTIES OUTPUT_NAME quadsim LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
-target_link_libraries(quadsim_python PRIVATE quadsim::sweep_runner ${QUADSIM_FMT})
+target_link_libraries(quadsim_python PRIVATE quadsim::ensemble ${QUADSIM_FMT})
 target_compile_definitions(quadsim_python PRIVATE QUADSIM_VERSION="${PROJECT_VERSION}")
 # The static libraries' symbols stay inside the module.
 target_link_options(quadsim_python PRIVATE -Wl,--exclude-libs,ALL)

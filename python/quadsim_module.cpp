@@ -34,9 +34,9 @@
 #include "config/sweep.hpp"
 #include "config/tables.hpp"
 #include "config/toml.hpp"
-#include "experiments/common/reporting.hpp"
-#include "experiments/sweep/runner.hpp"
-#include "experiments/sweep/sweep_job.hpp"
+#include "ensemble/run_file.hpp"
+#include "ensemble/runner.hpp"
+#include "ensemble/sweep_job.hpp"
 #include "io/hdf5_file.hpp"
 #include "io/provenance.hpp"
 #include "io/run_schema.hpp"
@@ -414,7 +414,7 @@ RunPtr finish(std::shared_ptr<RunData> d) {
     d->events.push_back(static_cast<double>(e.surface));
     d->events.push_back(static_cast<double>(static_cast<int>(e.kind)));
   }
-  d->attributes = cli::run_attributes(d->scenario, d->result);
+  d->attributes = ensemble::run_attributes(d->scenario, d->result);
   return d;
 }
 
@@ -584,7 +584,7 @@ void save_runs(const std::filesystem::path& path, const std::vector<std::pair<st
   file_attrs.emplace_back("configuration_source", first.config_source);
   file_attrs.emplace_back("program", std::string("python"));
   file.set_file_attributes(file_attrs);
-  for (const auto& [name, run] : runs) cli::write_run(file, name, run->scenario, run->result);
+  for (const auto& [name, run] : runs) ensemble::write_run(file, name, run->scenario, run->result);
   file.commit();
 }
 
@@ -652,7 +652,7 @@ config::SweepConfig sweep_config_of(const py::object& spec) {
 // What sweep() plugs into the runner: Ctrl-C (Python's signal handlers) stops it, its
 // text goes to sys.stderr, and its file is used with the GIL held.
 struct PythonSweepHooks {
-  cli::SweepHooks hooks;
+  ensemble::SweepHooks hooks;
   std::optional<py::error_already_set> error;  // what the signal handler raised
   std::chrono::steady_clock::time_point last_check;
 
@@ -711,7 +711,7 @@ py::object column_array(const SummaryColumn& column, const std::vector<double>& 
 // one row per run by index; units and docs of the columns and the sweep's sizes and
 // axes in DataFrame.attrs. get(c, numbers, text) fills schema column c.
 template <class Get>
-py::object summary_frame(const cli::SweepJob& job, Get get) {
+py::object summary_frame(const ensemble::SweepJob& job, Get get) {
   py::dict columns, units, docs;
   std::vector<double> numbers;
   std::vector<std::string> text;
@@ -755,7 +755,7 @@ py::object sweep_specification(const py::object& spec, std::optional<long> threa
                                                out->string()));
     ResultsFile::check_writable(*out, true);
   }
-  const cli::SweepJob job = cli::make_sweep_job(sweep_config_of(spec));
+  const ensemble::SweepJob job = ensemble::make_sweep_job(sweep_config_of(spec));
   const int workers = static_cast<int>(threads ? *threads : std::max(1u, std::thread::hardware_concurrency()));
 
   PythonSweepHooks python;
@@ -763,18 +763,18 @@ py::object sweep_specification(const py::object& spec, std::optional<long> threa
   try {
     const py::gil_scoped_release release;
     if (out) {
-      cli::SweepOptions options;
+      ensemble::SweepOptions options;
       options.out = *out;
       options.threads = workers;
       options.resume = resume;
       options.overwrite = overwrite;
       options.quiet = !progress;
       options.hooks = &python.hooks;
-      cli::run_sweep(job, options);
+      ensemble::run_sweep(job, options);
     } else {
-      rows = cli::compute_sweep_rows(job, workers, progress, &python.hooks);
+      rows = ensemble::compute_sweep_rows(job, workers, progress, &python.hooks);
     }
-  } catch (const cli::SweepInterrupted& stop) {
+  } catch (const ensemble::SweepInterrupted& stop) {
     const std::string where =
         !out ? std::string("no file was written")
              : fmt::format("{} keeps them: call quadsim.sweep again with resume=True to {}", out->string(),
@@ -1037,7 +1037,7 @@ A failed run keeps its samples up to the failure; status says why.)doc")
         if (r.data->name.empty()) return py::none();
         return py::str(r.data->name);
       }, "the run's group name when loaded from a file, else None")
-      .def("summary", [](const Run& r) { return cli::run_summary(run_label(r.data), r.data->scenario, r.data->result); },
+      .def("summary", [](const Run& r) { return ensemble::run_summary(run_label(r.data), r.data->scenario, r.data->result); },
            "The one-screen summary simulate prints.")
       .def("dataframe", [](const Run& r, const std::string& dataset) { return dataframe(r.data, dataset); },
            py::arg("dataset") = "state",

@@ -1,8 +1,9 @@
 # Fails (exit code 1, one line per violation) when a source file includes a header of a
 # folder its layer may not use, or when HDF5 is included outside io/ (and the
 # reference writer bench/bare_hdf5/).
-#   models <- controllers <- engine <- {io, analysis} <- config <- experiments, python
-#   (config uses engine and io; fuzz/ uses experiments; bench/ uses everything);
+#   models <- controllers <- engine <- {io, analysis} <- config <- ensemble <- experiments,
+#   python (config uses engine and io; ensemble config, analysis, engine and io; fuzz/
+#   uses experiments; bench/ uses everything);
 #   integrators (and their test problems, integrators/testset) use nothing of ours.
 # Usage: cmake -DSOURCE_DIR=<repository> -P scripts/check_layering.cmake
 if(NOT SOURCE_DIR)
@@ -17,11 +18,12 @@ set(allowed_engine models controllers integrators engine)
 set(allowed_io models controllers integrators engine io)
 set(allowed_analysis models controllers integrators engine analysis)
 set(allowed_config models controllers integrators engine io config)
-set(allowed_experiments models controllers integrators testset engine io analysis config experiments)
-set(allowed_python models controllers integrators engine io analysis config experiments python)
-set(allowed_bench models controllers integrators testset engine io analysis config experiments bench)
-set(allowed_fuzz models controllers integrators engine io analysis config experiments fuzz)
-set(layers models controllers integrators testset engine io analysis config experiments python bench fuzz)
+set(allowed_ensemble models controllers integrators engine io analysis config ensemble)
+set(allowed_experiments models controllers integrators testset engine io analysis config ensemble experiments)
+set(allowed_python models controllers integrators engine io analysis config ensemble python)
+set(allowed_bench models controllers integrators testset engine io analysis config ensemble experiments bench)
+set(allowed_fuzz models controllers integrators engine io analysis config ensemble experiments fuzz)
+set(layers models controllers integrators testset engine io analysis config ensemble experiments python bench fuzz)
 
 # The layer of a repository-relative path: its first folder, integrators/testset apart.
 function(layer_of path out)

@@ -24,7 +24,7 @@
 #include "engine/envelope.hpp"
 #include "engine/scenario_keys.hpp"
 #include "engine/simulation.hpp"
-#include "experiments/common/reporting.hpp"
+#include "ensemble/run_file.hpp"
 #include "integrators/registry.hpp"
 #include "integrators/root_location.hpp"
 #include "models/disturbance.hpp"
@@ -326,7 +326,7 @@ TEST_F(Extended, IntegratorHasItsOrder) {
 TEST_F(Extended, MetricIsInTheRunAttributes) {
   const Scenario s = load({"scenario.t_final=6"});
   const RunResult run = simulate(s);
-  const Attributes attrs = cli::run_attributes(s, run);
+  const Attributes attrs = ensemble::run_attributes(s, run);
   const auto it = std::find_if(attrs.begin(), attrs.end(), [](const auto& a) { return a.first == "metrics.test_peak_tilt_deg"; });
   ASSERT_NE(it, attrs.end());
   double peak = 0.0;

@@ -31,7 +31,7 @@ class StreamingTest : public TempFolderTest {
     const RunResult whole = simulate(s, RunOptions{.record_steps = true});
     {
       ResultsFile file = ResultsFile::create(batch_path, true);
-      write_run(file, "run", whole, cli::run_attributes(s, whole), event);
+      write_run(file, "run", whole, ensemble::run_attributes(s, whole), event);
       file.commit();
     }
     RunResult kept;
@@ -41,7 +41,7 @@ class StreamingTest : public TempFolderTest {
       const Window w = default_window(s);
       kept = simulate(s, RunOptions{.record_steps = true, .sink = &writer, .chunk_rows = chunk_rows,
                                     .keep_from = w.t_a, .keep_to = w.t_b});
-      writer.finish(kept, cli::run_attributes(s, kept));
+      writer.finish(kept, ensemble::run_attributes(s, kept));
       EXPECT_EQ(writer.rows(), whole.t.size());
       file.commit();
     }

@@ -127,7 +127,7 @@ TEST(BareHdf5Writer, WritesTheFileOfTheEnginesRunStreamWriter) {
   const fs::path dir = fs::temp_directory_path() / ("quadsim_bare_hdf5_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const quadsim::config::LoadedConfig cfg = quadsim::config::load_config(std::nullopt, {"integrator.name=rk45"});
-  const Attributes file_attributes = quadsim::cli::program_file_attributes(cfg, "simulate");
+  const Attributes file_attributes = quadsim::ensemble::program_file_attributes(cfg, "simulate");
 
   quadsim::ResultsFile results = quadsim::ResultsFile::create(dir / "engine.h5", /*overwrite=*/true);
   results.set_compression(0);
@@ -138,7 +138,7 @@ TEST(BareHdf5Writer, WritesTheFileOfTheEnginesRunStreamWriter) {
   quadsim::RunOptions options;
   options.sink = &tee;
   const RunResult run = quadsim::simulate(cfg.scenario, options);
-  const Attributes attributes = quadsim::cli::run_attributes(cfg.scenario, run);
+  const Attributes attributes = quadsim::ensemble::run_attributes(cfg.scenario, run);
   engine.finish(run, attributes);
   results.commit();
   const Attributes group_attributes = quadsim::run_group_attributes(run, attributes);

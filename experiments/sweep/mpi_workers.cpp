@@ -141,7 +141,7 @@ MpiSession::~MpiSession() {
   if (initialized_) MPI_Finalize();
 }
 
-void MpiSession::start(const SweepJob& job, int threads_option) {
+void MpiSession::start(const ensemble::SweepJob& job, int threads_option) {
   if (size_ <= 1) return;
   int go[2] = {1, threads_option};
   MPI_Bcast(go, 2, MPI_INT, 0, MPI_COMM_WORLD);
@@ -176,21 +176,21 @@ int MpiSession::serve_rank() {
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   const int threads = go[1] > 0 ? go[1] : std::max(1, cores / node_ranks_);
 
-  SweepJob job;
+  ensemble::SweepJob job;
   try {
-    job = make_sweep_job(config::load_sweep_config(text, origin, overrides));
+    job = ensemble::make_sweep_job(config::load_sweep_config(text, origin, overrides));
   } catch (const std::exception& e) {
     std::cerr << fmt::format("sweep (rank {}): {}\n", rank_, e.what());
     MPI_Abort(MPI_COMM_WORLD, kExitBadInput);
   }
 
   BatchQueue queue;
-  RowQueue rows;
+  ensemble::RowQueue rows;
   std::atomic<int> running{threads};
   std::vector<std::thread> pool;
   for (int k = 0; k < threads; ++k)
     pool.emplace_back([&] {
-      while (auto i = queue.take()) rows.push(compute_row(job, *i));
+      while (auto i = queue.take()) rows.push(ensemble::compute_row(job, *i));
       --running;
     });
 
@@ -254,7 +254,7 @@ int MpiWorkers::threads() const {
   return n;
 }
 
-bool MpiWorkers::poll(WorkQueue& work, std::vector<SummaryRow>& rows) {
+bool MpiWorkers::poll(ensemble::WorkQueue& work, std::vector<SummaryRow>& rows) {
   bool any = false;
   while (true) {
     int arrived = 0;

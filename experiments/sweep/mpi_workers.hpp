@@ -6,8 +6,8 @@
 #include <map>
 #include <vector>
 
-#include "experiments/sweep/runner.hpp"
-#include "experiments/sweep/sweep_job.hpp"
+#include "ensemble/runner.hpp"
+#include "ensemble/sweep_job.hpp"
 
 namespace quadsim::cli {
 
@@ -25,7 +25,7 @@ class MpiSession {
   int ranks_on_this_node() const { return node_ranks_; }
 
   // Rank 0: sends the specification to the other ranks (they start working).
-  void start(const SweepJob& job, int threads_option);
+  void start(const ensemble::SweepJob& job, int threads_option);
   // Rank 0, when the sweep ends without start() (bad input): the other ranks exit with
   // this code too.
   void cancel(int exit_code);
@@ -42,11 +42,11 @@ class MpiSession {
 };
 
 // Rank 0's view of the other ranks.
-class MpiWorkers final : public RemoteWorkers {
+class MpiWorkers final : public ensemble::RemoteWorkers {
  public:
   MpiWorkers(const MpiSession& session, int local_threads);
   int threads() const override;
-  bool poll(WorkQueue& work, std::vector<SummaryRow>& rows) override;
+  bool poll(ensemble::WorkQueue& work, std::vector<SummaryRow>& rows) override;
   bool finished() const override;
   [[noreturn]] void abort(int exit_code) override;
 

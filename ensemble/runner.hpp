@@ -1,8 +1,10 @@
 #pragma once
-// Running a sweep (docs/sweeps.md §4-§6): a pool of threads over the runs not yet in
-// the file, rows appended and flushed as they complete, --resume, SIGINT / SIGTERM, the
-// final sorted file with the kept trajectories, the CSV export. Remote workers (MPI
-// ranks) plug into the same loop.
+// Running a sweep (docs/sweeps.md §4-§6), the library's: a pool of threads over the runs
+// not yet in the file, rows appended and flushed as they complete, resuming, stopping
+// when the caller asks (SweepHooks::stop_requested: the binary's signals, Python's
+// KeyboardInterrupt), the final sorted file with the kept trajectories, the CSV export.
+// Remote workers (MPI ranks) plug into the same loop. It installs no signal handler,
+// never ends the process and prints only through the caller's hooks.
 
 #include <atomic>
 #include <condition_variable>
@@ -16,9 +18,9 @@
 #include <thread>
 #include <vector>
 
-#include "experiments/sweep/sweep_job.hpp"
+#include "ensemble/sweep_job.hpp"
 
-namespace quadsim::cli {
+namespace quadsim::ensemble {
 
 // The run indices still to compute, handed out one at a time (local threads) or in
 // batches (remote ranks), sample by sample: every cell of sample 0, then every cell of
@@ -84,20 +86,23 @@ class RemoteWorkers {
   virtual bool poll(WorkQueue& work, std::vector<SummaryRow>& rows) = 0;
   // Every other process has been told there is no more work and has finished.
   virtual bool finished() const = 0;
-  // Ends every process (after an interruption), with this exit code.
+  // Ends every process (after an interruption), with this exit code: for the caller,
+  // after run_sweep threw SweepInterrupted.
   [[noreturn]] virtual void abort(int exit_code) = 0;
 };
 
-// What a front end other than the binary (the Python module) plugs into a sweep in its
-// own process, where ending the process or writing to the C streams would be wrong.
+// What a front end plugs into a sweep: where its text goes, when it stops, the lock
+// around the results file.
 struct SweepHooks {
   // Polled by the thread that collects the rows, at least every 50 ms. True stops the
-  // sweep: no run is started any more, the runs in progress finish and their rows are
-  // kept (written and flushed when there is a file), and SweepInterrupted is thrown.
+  // sweep: no run is started any more, the runs in progress (of this process) finish and
+  // their rows are kept (written and flushed when there is a file), and SweepInterrupted
+  // is thrown.
   std::function<bool()> stop_requested;
-  // Takes every text the binary would print (progress, summary, warnings); without it
-  // they go to stdout and stderr.
+  // The summary lines (stdout for the binary); without it the sweep prints nothing.
   std::function<void(const std::string&)> write;
+  // Progress and warnings (stderr for the binary); without it they go to `write`.
+  std::function<void(const std::string&)> write_error;
   // Progress refreshed in place (a terminal), else a line every 10 s.
   bool terminal = false;
   // Held around every use of the results file: the HDF5 library is the serial build,
@@ -123,16 +128,13 @@ struct SweepOptions {
   const SweepHooks* hooks = nullptr;
 };
 
-// Installs the SIGINT / SIGTERM handlers: the sweep stops after flushing its rows and
-// exits with 128 + the signal (130, 143).
-void install_stop_handlers();
-
 // Before anything is computed: the output can be written (exit 2 otherwise).
 void check_output(const SweepOptions& options);
 
 // Runs the sweep in this process (plus `remote`, if given), writes and finalises the
-// file, prints the summary. Returns the exit code (0: the sweep is complete; runs that
-// failed are results).
+// file, prints the summary through the hooks. Returns 0 when the sweep is complete (runs
+// that failed are results); throws SweepInterrupted when the hooks stopped it, ConfigError
+// for a file that holds another sweep.
 int run_sweep(const SweepJob& job, const SweepOptions& options, RemoteWorkers* remote = nullptr);
 
 // Every run of the sweep on `threads` worker threads, without a file: the rows sorted by
@@ -145,4 +147,4 @@ std::vector<SummaryRow> compute_sweep_rows(const SweepJob& job, int threads, boo
 // row; NaN as "nan", strings quoted.
 void write_csv(const std::filesystem::path& results, const std::filesystem::path& csv);
 
-}  // namespace quadsim::cli
+}  // namespace quadsim::ensemble

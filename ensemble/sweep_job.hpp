@@ -10,7 +10,7 @@
 #include "io/hdf5_file.hpp"
 #include "io/summary_table.hpp"
 
-namespace quadsim::cli {
+namespace quadsim::ensemble {
 
 struct SweepJob {
   config::SweepConfig config;
@@ -40,4 +40,4 @@ Attributes sweep_file_attributes(const SweepJob& job, bool complete);
 // width of the largest index).
 std::string run_group_name(const SweepJob& job, long index);
 
-}  // namespace quadsim::cli
+}  // namespace quadsim::ensemble

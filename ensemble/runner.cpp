@@ -1,27 +1,21 @@
-#include "experiments/sweep/runner.hpp"
+#include "ensemble/runner.hpp"
 
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <chrono>
-#include <csignal>
 #include <exception>
 #include <ctime>
 #include <cstdio>
 #include <fstream>
-#include <iostream>
 #include <thread>
 
-#include "experiments/common/reporting.hpp"
-#include "experiments/sweep/progress.hpp"
+#include "ensemble/run_file.hpp"
+#include "ensemble/progress.hpp"
 
-namespace quadsim::cli {
+namespace quadsim::ensemble {
 
 namespace {
-
-volatile std::sig_atomic_t g_stop_signal = 0;
-
-extern "C" void on_stop_signal(int signal) { g_stop_signal = signal; }
 
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
@@ -33,34 +27,30 @@ double thread_cpu_seconds() {
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
-// Thrown out of the final phase when a signal arrives there (0: SweepHooks::stop_requested).
-struct Interrupted {
-  int signal;
-};
+// Thrown out of the final phase when the caller asks the sweep to stop there.
+struct Interrupted {};
 
-// The sweep's text and file access: through the hooks when a front end gave them, else
-// stdout, stderr and no lock.
+// The sweep's text and file access, through the caller's hooks: without them it prints
+// nothing, never stops early and takes no lock.
 struct Io {
   const SweepHooks* hooks = nullptr;
   void out(const std::string& text) const {
-    if (hooks && hooks->write)
-      hooks->write(text);
-    else
-      std::cout << text;
+    if (hooks && hooks->write) hooks->write(text);
   }
   void err(const std::string& text) const {
-    if (hooks && hooks->write)
-      hooks->write(text);
+    if (hooks && hooks->write_error)
+      hooks->write_error(text);
     else
-      std::cerr << text;
+      out(text);
   }
   bool stop_requested() const { return hooks && hooks->stop_requested && hooks->stop_requested(); }
   std::shared_ptr<void> lock_files() const {
     return hooks && hooks->lock_files ? hooks->lock_files() : std::shared_ptr<void>();
   }
   Progress progress(long total, long done_before, bool enabled) const {
-    if (hooks && hooks->write) return Progress(total, done_before, enabled, hooks->write, hooks->terminal);
-    return Progress(total, done_before, enabled);
+    const std::function<void(const std::string&)> write = [this](const std::string& text) { err(text); };
+    return Progress(total, done_before, enabled && hooks && (hooks->write || hooks->write_error), write,
+                    hooks != nullptr && hooks->terminal);
   }
 };
 
@@ -162,14 +152,6 @@ void WorkerPool::join() {
 
 // ---- checks --------------------------------------------------------------------------
 
-void install_stop_handlers() {
-  struct sigaction action {};
-  action.sa_handler = on_stop_signal;
-  sigemptyset(&action.sa_mask);
-  sigaction(SIGINT, &action, nullptr);
-  sigaction(SIGTERM, &action, nullptr);
-}
-
 void check_output(const SweepOptions& o) {
   if (o.resume && o.overwrite)
     throw ConfigError("--resume continues the sweep in the file, --overwrite replaces it: give one of them");
@@ -217,8 +199,7 @@ FinalReport finalize(const SweepJob& job, const SweepOptions& options, int threa
                    selected.end());
     const std::size_t batch = static_cast<std::size_t>(std::max(1, threads));
     for (std::size_t b = 0; b < selected.size(); b += batch) {
-      if (g_stop_signal) throw Interrupted{g_stop_signal};
-      if (io.stop_requested()) throw Interrupted{0};
+      if (io.stop_requested()) throw Interrupted{};
       const std::size_t n = std::min(batch, selected.size() - b);
       std::vector<RunResult> results(n);
       std::vector<Scenario> scenarios(n);
@@ -327,7 +308,7 @@ int run_sweep(const SweepJob& job, const SweepOptions& options, RemoteWorkers* r
     previous.reset();
     if (!options.quiet) io.out(fmt::format("sweep: {} is complete ({} runs); nothing to do\n", options.out.string(), total));
     if (options.csv) write_csv(options.out, *options.csv);
-    return kExitOk;
+    return 0;
   }
 
   std::optional<SummaryTableWriter> writer;
@@ -345,19 +326,6 @@ int run_sweep(const SweepJob& job, const SweepOptions& options, RemoteWorkers* r
   const auto started = Clock::now();
   const double writer_cpu_start = thread_cpu_seconds();
 
-  const auto interrupted = [&](int signal) {
-    work.stop();
-    writer->close();
-    progress.finish();
-    std::cerr << fmt::format("sweep: stopped by {} after {} of {} runs; {} keeps them: run the same command with "
-                             "--resume to continue\n",
-                             signal == SIGINT ? "SIGINT" : "SIGTERM", progress.done(), total, options.out.string());
-    std::cout.flush();
-    std::fflush(nullptr);
-    if (remote) remote->abort(128 + signal);
-    std::_Exit(128 + signal);
-  };
-
   {
     WorkerPool pool(job, work, rows, options.threads);
     std::vector<SummaryRow> incoming;
@@ -366,9 +334,10 @@ int run_sweep(const SweepJob& job, const SweepOptions& options, RemoteWorkers* r
     auto last_flush = Clock::now();
     double flush_cost = 0.0;
     while (received < expected || (remote && !remote->finished())) {
-      if (g_stop_signal) interrupted(g_stop_signal);
-      if (!remote && io.stop_requested()) {
-        // The runs in progress finish; their rows are kept with the others.
+      if (io.stop_requested()) {
+        // No run starts any more; the local runs in progress finish and their rows are
+        // kept with the others (remote ranks' rows in flight are not waited for: the
+        // caller ends them, RemoteWorkers::abort).
         work.stop();
         pool.join();
         incoming.clear();
@@ -411,7 +380,6 @@ int run_sweep(const SweepJob& job, const SweepOptions& options, RemoteWorkers* r
       }
       progress.maybe_print();
     }
-    if (g_stop_signal) interrupted(g_stop_signal);
     pool.join();
   }
   lock = io.lock_files();
@@ -426,12 +394,8 @@ int run_sweep(const SweepJob& job, const SweepOptions& options, RemoteWorkers* r
   const int all_threads = options.threads + (remote ? remote->threads() : 0);
   try {
     report = finalize(job, options, all_threads, io);
-  } catch (const Interrupted& i) {
-    if (i.signal == 0) throw SweepInterrupted{total, total, true};
-    std::cerr << fmt::format("sweep: stopped by {} while keeping trajectories; every row is in {}: run the same "
-                             "command with --resume to finish it\n",
-                             i.signal == SIGINT ? "SIGINT" : "SIGTERM", options.out.string());
-    return 128 + i.signal;
+  } catch (const Interrupted&) {
+    throw SweepInterrupted{total, total, true};
   }
   if (options.csv) {
     lock = io.lock_files();
@@ -455,7 +419,7 @@ int run_sweep(const SweepJob& job, const SweepOptions& options, RemoteWorkers* r
                        report.trajectories ? fmt::format("; /runs: {} trajectories", report.trajectories) : ""));
     if (options.csv) io.out(fmt::format("  wrote {}\n", options.csv->string()));
   }
-  return kExitOk;
+  return 0;
 }
 
 std::vector<SummaryRow> compute_sweep_rows(const SweepJob& job, int threads, bool show_progress,
@@ -501,4 +465,4 @@ std::vector<SummaryRow> compute_sweep_rows(const SweepJob& job, int threads, boo
   return rows;
 }
 
-}  // namespace quadsim::cli
+}  // namespace quadsim::ensemble

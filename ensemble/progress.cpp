@@ -1,4 +1,4 @@
-#include "experiments/sweep/progress.hpp"
+#include "ensemble/progress.hpp"
 
 #include <fmt/format.h>
 #include <unistd.h>
@@ -9,7 +9,7 @@
 
 #include "integrators/run_status.hpp"
 
-namespace quadsim::cli {
+namespace quadsim::ensemble {
 
 std::string status_code_name(int code) {
   if (code >= 0 && static_cast<std::size_t>(code) < kRunStatusNames.size())
@@ -98,4 +98,4 @@ void Progress::finish() {
   emit(framed(line(), true));
 }
 
-}  // namespace quadsim::cli
+}  // namespace quadsim::ensemble

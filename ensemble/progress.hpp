@@ -8,7 +8,7 @@
 #include <optional>
 #include <string>
 
-namespace quadsim::cli {
+namespace quadsim::ensemble {
 
 class Progress {
  public:
@@ -46,4 +46,4 @@ class Progress {
 // The name of a status code ("ok", "ENVELOPE", ...) or "code N".
 std::string status_code_name(int code);
 
-}  // namespace quadsim::cli
+}  // namespace quadsim::ensemble

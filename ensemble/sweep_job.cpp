@@ -1,4 +1,4 @@
-#include "experiments/sweep/sweep_job.hpp"
+#include "ensemble/sweep_job.hpp"
 
 #include <fmt/format.h>
 
@@ -10,7 +10,7 @@
 #include "engine/sweep/random.hpp"
 #include "io/provenance.hpp"
 
-namespace quadsim::cli {
+namespace quadsim::ensemble {
 
 namespace {
 
@@ -132,4 +132,4 @@ std::string run_group_name(const SweepJob& job, long index) {
   return fmt::format("run_{:0{}}", index, width);
 }
 
-}  // namespace quadsim::cli
+}  // namespace quadsim::ensemble
