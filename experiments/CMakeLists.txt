@@ -1,7 +1,7 @@
 # Experiment binaries: thin mains over the engine (built to build/bin/).
 
 # What the binaries share: reporting, plotting, exit codes, their common options.
-quadsim_library(cli common/reporting.cpp common/plotting.cpp common/interrupts.cpp common/progress.cpp
+quadsim_library(cli common/options.cpp common/reporting.cpp common/plotting.cpp common/interrupts.cpp common/progress.cpp
   common/allocator.cpp)
 target_link_libraries(quadsim_cli PUBLIC quadsim::ensemble quadsim::config quadsim::engine quadsim::io quadsim::analysis CLI11::CLI11
   PRIVATE ${QUADSIM_FMT})

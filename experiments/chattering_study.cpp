@@ -31,6 +31,7 @@
 
 #include "analysis/chattering_study.hpp"
 #include "config/toml.hpp"
+#include "experiments/common/options.hpp"
 #include "experiments/common/plotting.hpp"
 #include "experiments/common/reporting.hpp"
 #include "integrators/registry.hpp"
@@ -291,25 +292,17 @@ int main(int argc, char** argv) {
       "tight references; cells in parallel, each within a step and a wall-time budget; HDF5, a Markdown table, heat "
       "maps and zoomed controls. --accuracy-orders measures Levant's accuracy orders under sampling instead."};
   const std::string default_out = "results/chattering_study.h5";
-  std::string config_path, out_path = default_out, figures_dir;
-  std::vector<std::string> overrides, laws_arg, treatments_arg, integrators_arg;
-  bool overwrite = false, no_plots = false, quick = false, orders = false;
+  CommonOptions common;
+  common.out = default_out;
+  std::vector<std::string> laws_arg, treatments_arg, integrators_arg;
+  bool quick = false, orders = false;
   unsigned threads = std::max(1u, std::thread::hardware_concurrency());
   long max_steps = 0;
-  int compression = 0;
   double cell_budget = 120.0;
-  app.add_option("config", config_path, "TOML configuration (default: the built-in paper scenario)")
-      ->check(CLI::ExistingFile);
-  app.add_option("--set", overrides, "override one key for every run, e.g. --set scenario.t_final=10 (repeatable)")
-      ->take_all()
-      ->allow_extra_args(false);
-  app.add_option("--out", out_path, "results file (default results/chattering_study.h5; missing folders are created)");
-  app.add_option("--figures", figures_dir, "folder for the PNG figures (default: <out folder>/figures)");
-  app.add_flag("--overwrite", overwrite, "replace an existing results file");
-  app.add_option("--compression", compression,
-                 "deflate level of the datasets, 1 (fast) to 9 (small); 0, the default, stores them uncompressed")
-      ->check(CLI::Range(0, 9));
-  app.add_flag("--no-plots", no_plots, "do not draw the figures");
+  OptionTexts texts;
+  texts.set = "override one key for every run, e.g. --set scenario.t_final=10 (repeatable)";
+  texts.out = "results file (default results/chattering_study.h5; missing folders are created)";
+  add_common_options(app, common, kConfigFile | kSet | kOut | kFigures | kOverwrite | kCompression | kNoPlots, texts);
   app.add_flag("--quick", quick,
                "a small grid (nominal, super_twisting; sign, sign_event, tanh_1e-2, sampled_1kHz; rk45, rk4_h1e-3) on "
                "t = 0 .. 4 s with a 20000-step budget; with --accuracy-orders: tau = 1e-2, 3e-3, 1e-3");
@@ -334,14 +327,13 @@ int main(int argc, char** argv) {
                  "TIME_BUDGET")
       ->check(CLI::PositiveNumber);
   return run_main(app, argc, argv, "chattering_study", [&] {
-    std::optional<std::filesystem::path> file;
-    if (!config_path.empty()) file = config_path;
     Scenario start;
     if (quick && !orders) start.t_final = 4.0;
-    const config::LoadedConfig base = config::load_config(file, overrides, start);
-    const std::filesystem::path out(out_path);
-    const std::string figures = figures_dir.empty() ? (out.parent_path() / "figures").string() : figures_dir;
-    if (orders) return accuracy_orders(base, quick, threads, out, overwrite, compression, figures, !no_plots);
+    const config::LoadedConfig base = config::load_config(common.config_file(), common.overrides, start);
+    const std::filesystem::path out(common.out);
+    const std::string figures = common.figures_folder().string();
+    if (orders)
+      return accuracy_orders(base, quick, threads, out, common.overwrite, common.compression, figures, !common.no_plots);
 
     std::vector<ReachingLaw> laws = quick ? quick_laws() : default_laws();
     std::vector<Treatment> treatments = quick ? quick_treatments() : default_treatments();
@@ -361,8 +353,8 @@ int main(int argc, char** argv) {
     // The cells' step budget; the references keep the configuration's.
     const long cell_steps = max_steps > 0 ? max_steps : (quick ? 20000 : step_budget(base.scenario));
     const Scenario& scenario = base.scenario;
-    check_output(out, overwrite);
-    if (!no_plots) check_output_folder(figures);
+    check_output(out, common.overwrite);
+    if (!common.no_plots) check_output_folder(figures);
 
     // The references (one per law and reference treatment), then the cells.
     std::vector<ReferenceRun> references;
@@ -411,8 +403,8 @@ int main(int argc, char** argv) {
       progress.done(summaries[i].name(), run);
     });
 
-    ResultsFile results = create_results(out, overwrite);
-    results.set_compression(compression);
+    ResultsFile results = create_results(out, common.overwrite);
+    results.set_compression(common.compression);
     Attributes attrs = ensemble::program_file_attributes(base, "chattering_study");
     attrs.emplace_back("study.mode", std::string("grid"));
     attrs.emplace_back("study.quick", static_cast<long>(quick));
@@ -462,7 +454,7 @@ int main(int argc, char** argv) {
     results.commit();
     print_markdown(summaries);
     fmt::print("\nwrote {} (/summary, /references, /zoom/<law>/<treatment>/<integrator>)\n", out.string());
-    if (!no_plots && launch_plot("plot_chattering_study.py", {out.string(), "--out", figures}) == PlotOutcome::kFailed)
+    if (!common.no_plots && launch_plot("plot_chattering_study.py", {out.string(), "--out", figures}) == PlotOutcome::kFailed)
       return kExitRunFailed;
     return kExitOk;
   });

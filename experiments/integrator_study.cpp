@@ -31,6 +31,7 @@
 #include <vector>
 
 #include "config/toml.hpp"
+#include "experiments/common/options.hpp"
 #include "experiments/common/plotting.hpp"
 #include "experiments/common/progress.hpp"
 #include "experiments/common/reporting.hpp"
@@ -175,19 +176,16 @@ int main(int argc, char** argv) {
       "and accepted steps) and cost, a verdict, HDF5 and plots. The configuration's integrator name, rtol, atol and "
       "h are replaced run by run."};
   const std::string default_out = "results/integrator_study.h5";
-  std::string config_path, out_path = default_out, figures_dir;
-  std::vector<std::string> overrides;
+  CommonOptions common;
+  common.out = default_out;
   std::vector<std::string> integrators;
   for (const IntegratorInfo& info : integrator_registry()) integrators.emplace_back(info.name);
   std::vector<double> rtols = kDefaultRtols, rk4_steps = kDefaultRk4Steps;
   double reference_rtol = kReferenceRtol;
-  int compression = 0;
-  bool overwrite = false, no_plots = false;
-  app.add_option("config", config_path, "TOML configuration (default: the built-in paper scenario)")
-      ->check(CLI::ExistingFile);
-  app.add_option("--set", overrides, "override one key for every run, e.g. --set controller.epsilon=0.05 (repeatable)")
-      ->take_all()
-      ->allow_extra_args(false);
+  OptionTexts texts;
+  texts.set = "override one key for every run, e.g. --set controller.epsilon=0.05 (repeatable)";
+  texts.out = "results file (default results/integrator_study.h5; missing folders are created)";
+  add_common_options(app, common, kConfigFile | kSet, texts);
   app.add_option("--integrators", integrators, "comma-separated integrators (default: cvode_bdf,cvode_adams,rk45,rk4)")
       ->delimiter(',');
   app.add_option("--rtols", rtols,
@@ -198,18 +196,9 @@ int main(int argc, char** argv) {
       ->delimiter(',');
   app.add_option("--reference-rtol", reference_rtol,
                  "rtol of the cvode_bdf reference run, atol = rtol * 1e-2 (default 1e-12, docs/model.md §10)");
-  app.add_option("--out", out_path, "results file (default results/integrator_study.h5; missing folders are created)");
-  app.add_option("--figures", figures_dir, "folder for the PNG figures (default: <out folder>/figures)");
-  app.add_flag("--overwrite", overwrite, "replace an existing results file");
-  app.add_option("--compression", compression,
-                 "deflate level of the datasets, 1 (fast) to 9 (small); 0, the default, stores them uncompressed "
-                 "(a third larger, written several times faster)")
-      ->check(CLI::Range(0, 9));
-  app.add_flag("--no-plots", no_plots, "do not draw the figures");
+  add_common_options(app, common, kOut | kFigures | kOverwrite | kCompression | kNoPlots, texts);
   return run_main(app, argc, argv, "integrator_study", [&] {
-    std::optional<std::filesystem::path> file;
-    if (!config_path.empty()) file = config_path;
-    const config::LoadedConfig base = config::load_config(file, overrides);
+    const config::LoadedConfig base = config::load_config(common.config_file(), common.overrides);
     const std::vector<Setting> settings = sweep_settings(integrators, rtols, rk4_steps, base.scenario.t_final);
     if (!(std::isfinite(reference_rtol) && reference_rtol > 0.0 && reference_rtol < 1.0))
       throw ConfigError(fmt::format("--reference-rtol {}: expected a finite tolerance with 0 < rtol < 1", reference_rtol));
@@ -223,14 +212,13 @@ int main(int argc, char** argv) {
       check_output_size(sc, /*record_steps=*/true);
     }
     const bool event = base.scenario.controller.switching_mode == SwitchingMode::kEvent;
-    const std::filesystem::path out(out_path);
-    const std::filesystem::path figures =
-        figures_dir.empty() ? out.parent_path() / "figures" : std::filesystem::path(figures_dir);
-    check_output(out, overwrite);
-    if (!no_plots) check_output_folder(figures);
+    const std::filesystem::path out(common.out);
+    const std::filesystem::path figures = common.figures_folder();
+    check_output(out, common.overwrite);
+    if (!common.no_plots) check_output_folder(figures);
 
-    ResultsFile results = create_results(out, overwrite);
-    results.set_compression(compression);
+    ResultsFile results = create_results(out, common.overwrite);
+    results.set_compression(common.compression);
     const bool show_progress = progress_wanted(false);
     const auto run_with_progress = [&](const std::string& name, const Scenario& sc) {
       RunOptions run_options{.record_steps = true};
@@ -290,7 +278,7 @@ int main(int argc, char** argv) {
     results.commit();
     fmt::print("\nwrote {} (/runs/reference and /runs/<run> above)\n", out.string());
 
-    if (!no_plots && launch_plot("plot_integrator_study.py", {out.string(), "--out", figures.string()}) ==
+    if (!common.no_plots && launch_plot("plot_integrator_study.py", {out.string(), "--out", figures.string()}) ==
                          PlotOutcome::kFailed)
       return kExitRunFailed;
     return kExitOk;

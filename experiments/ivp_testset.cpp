@@ -33,6 +33,7 @@
 
 #include "experiments/common/allocator.hpp"
 #include "experiments/common/interrupts.hpp"
+#include "experiments/common/options.hpp"
 #include "experiments/common/plotting.hpp"
 #include "integrators/registry.hpp"
 #include "io/hdf5_file.hpp"
@@ -242,17 +243,20 @@ int run(int argc, char** argv) {
   std::string problem_name;
   std::string integrator_name;
   std::optional<double> rtol_option;
-  std::string out = "results/ivp_testset.h5";
-  bool no_plots = false, overwrite = false;
+  quadsim::cli::CommonOptions common;
+  common.out = "results/ivp_testset.h5";
   long max_steps = 600'000;  // rk4 on arenstorf needs 2^19 steps for 6 digits
   int rk4_k_min = 6;
   int rk4_k_max = 19;
   app.add_option("--problem", problem_name, "one problem: " + quadsim::testset::problem_names());
   app.add_option("--integrator", integrator_name, "one integrator: cvode_bdf, cvode_adams, rk45, rk4");
   app.add_option("--rtol", rtol_option, "one relative tolerance (default 1e-4, 1e-5 .. 1e-10); rk4 ignores it");
-  app.add_option("--out", out, "HDF5 output file (missing folders are created)")->capture_default_str();
-  app.add_flag("--overwrite", overwrite, "replace an existing output file");
-  app.add_flag("--no-plots", no_plots, "do not draw the work-precision plots");
+  quadsim::cli::OptionTexts texts;
+  texts.out = "HDF5 output file (default results/ivp_testset.h5; missing folders are created)";
+  texts.overwrite = "replace an existing output file";
+  texts.no_plots = "do not draw the work-precision plots";
+  using namespace quadsim::cli;
+  add_common_options(app, common, kOut | kOverwrite | kNoPlots, texts);
   app.add_option("--max-steps", max_steps, "step budget of one run (explicit methods on stiff problems exhaust it)")
       ->capture_default_str();
   app.add_option("--rk4-k-min", rk4_k_min, "rk4 steps h = (t_end - t0) / 2^k from this k")->capture_default_str();
@@ -296,11 +300,11 @@ int run(int argc, char** argv) {
                                  rk4_k_max));
   }
 
-  const fs::path out_path(out);
+  const fs::path out_path(common.out);
   const fs::path plot_dir = quadsim::folder_of(out_path) / out_path.stem();
   try {  // before any run
-    quadsim::check_output_file(out_path, overwrite, /*create_folders=*/true);
-    if (!no_plots) quadsim::check_output_folder(plot_dir);
+    quadsim::check_output_file(out_path, common.overwrite, /*create_folders=*/true);
+    if (!common.no_plots) quadsim::check_output_folder(plot_dir);
   } catch (const quadsim::ResultsFileError& e) {
     throw UsageError(std::string("--out: ") + e.what());
   }
@@ -341,14 +345,14 @@ int run(int argc, char** argv) {
   }
   const std::chrono::duration<double> elapsed = std::chrono::steady_clock::now() - start;
 
-  write_results(out_path, overwrite, results, configuration, max_steps, command_line);
+  write_results(out_path, common.overwrite, results, configuration, max_steps, command_line);
   fmt::print("\n{} runs in {:.1f} s; results: {}\n", [&] {
     std::size_t n = 0;
     for (const auto& [p, m] : results)
       for (const auto& [i, runs] : m) n += runs.size();
     return n;
   }(), elapsed.count(), out_path.string());
-  if (!no_plots) draw_plots(out_path, plot_dir);
+  if (!common.no_plots) draw_plots(out_path, plot_dir);
   return 0;
 }
 

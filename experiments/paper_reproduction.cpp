@@ -7,6 +7,7 @@
 #include <iostream>
 
 #include "config/toml.hpp"
+#include "experiments/common/options.hpp"
 #include "experiments/common/plotting.hpp"
 #include "experiments/common/progress.hpp"
 #include "experiments/common/reporting.hpp"
@@ -65,35 +66,24 @@ int main(int argc, char** argv) {
   CLI::App app{
       "quadsim paper_reproduction: the paper scenario for the nominal controller and every adaptive reaching law "
       "(docs/model.md §4.3, §5), one HDF5 file, a metrics table and the figures"};
-  std::string config_path, out_path = "results/paper.h5", figures_dir;
-  std::vector<std::string> overrides;
-  bool overwrite = false, no_plots = false, no_event_run = false;
-  int compression = 0;
-  app.add_option("config", config_path, "TOML configuration applied to every run (default: the paper scenario)")
-      ->check(CLI::ExistingFile);
-  app.add_option("--set", overrides, "override one key for every run, e.g. --set integrator.rtol=1e-8 (repeatable)")
-      ->take_all()
-      ->allow_extra_args(false);
-  app.add_option("--out", out_path, "results file (default results/paper.h5; missing folders are created)");
-  app.add_option("--figures", figures_dir, "folder for the PNG figures (default: <out folder>/figures)");
-  app.add_flag("--overwrite", overwrite, "replace an existing results file");
-  app.add_option("--compression", compression,
-                 "deflate level of the datasets, 1 (fast) to 9 (small); 0, the default, stores them uncompressed "
-                 "(a third larger, written several times faster)")
-      ->check(CLI::Range(0, 9));
-  app.add_flag("--no-plots", no_plots, "do not draw the figures");
+  CommonOptions common;
+  common.out = "results/paper.h5";
+  bool no_event_run = false;
+  OptionTexts texts;
+  texts.config = "TOML configuration applied to every run (default: the paper scenario)";
+  texts.set = "override one key for every run, e.g. --set integrator.rtol=1e-8 (repeatable)";
+  texts.out = "results file (default results/paper.h5; missing folders are created)";
+  add_common_options(app, common,
+                     kConfigFile | kSet | kOut | kFigures | kOverwrite | kCompression | kNoPlots, texts);
   app.add_flag("--no-event-run", no_event_run,
                "skip the extra run of the ideal sign controller in event mode (nominal_sign_event)");
   return run_main(app, argc, argv, "paper_reproduction", [&] {
-    std::optional<std::filesystem::path> file;
-    if (!config_path.empty()) file = config_path;
-    const config::LoadedConfig base = config::load_config(file, overrides);
-    const std::filesystem::path out(out_path);
-    const std::filesystem::path figures =
-        figures_dir.empty() ? out.parent_path() / "figures" : std::filesystem::path(figures_dir);
+    const config::LoadedConfig base = config::load_config(common.config_file(), common.overrides);
+    const std::filesystem::path out(common.out);
+    const std::filesystem::path figures = common.figures_folder();
     // Every path is checked before the first run, so that no run is lost to a bad one.
-    check_output(out, overwrite);
-    if (!no_plots) check_output_folder(figures);
+    check_output(out, common.overwrite);
+    if (!common.no_plots) check_output_folder(figures);
 
     std::vector<NamedRun> runs;
     // The paper's laws (docs/model.md §4.3); super_twisting is not the paper's.
@@ -133,8 +123,8 @@ int main(int argc, char** argv) {
       all_ok = all_ok && r.result.status.ok();
     }
 
-    ResultsFile results = create_results(out, overwrite);
-    results.set_compression(compression);
+    ResultsFile results = create_results(out, common.overwrite);
+    results.set_compression(common.compression);
     Attributes file_attrs = ensemble::program_file_attributes(base, "paper_reproduction");
     results.set_file_attributes(file_attrs);
     for (const auto& r : runs) ensemble::write_run(results, r.name, r.scenario, r.result);
@@ -143,7 +133,7 @@ int main(int argc, char** argv) {
     fmt::print("wrote {} (runs: /runs/<name> above)\n", out.string());
     for (const auto& r : runs) report_failure("paper_reproduction", r.name, r.result);
 
-    if (!no_plots && launch_plot("plot_paper.py", {out.string(), "--out", figures.string()}) == PlotOutcome::kFailed)
+    if (!common.no_plots && launch_plot("plot_paper.py", {out.string(), "--out", figures.string()}) == PlotOutcome::kFailed)
       return kExitRunFailed;
     return all_ok ? kExitOk : kExitRunFailed;
   });

@@ -6,6 +6,7 @@
 #include <iostream>
 
 #include "config/toml.hpp"
+#include "experiments/common/options.hpp"
 #include "experiments/common/progress.hpp"
 #include "experiments/common/reporting.hpp"
 #include "io/run_schema.hpp"
@@ -15,43 +16,32 @@ using namespace quadsim::cli;
 
 int main(int argc, char** argv) {
   CLI::App app{"quadsim simulate: one closed-loop run of a scenario (default: the paper scenario), written to HDF5"};
-  std::string config_path, out_path, run_name = "run";
-  std::vector<std::string> overrides;
-  int compression = 0;
-  bool overwrite = false, record_steps = false, list_keys = false, quiet = false;
-  app.add_option("config", config_path, "TOML configuration file (default: the built-in paper scenario)")
-      ->check(CLI::ExistingFile);
-  app.add_option("--set", overrides, "override one key, e.g. --set integrator.name=rk45 (repeatable)")
-      ->take_all()
-      ->allow_extra_args(false);
-  app.add_option("--out", out_path, "results file to write (HDF5; missing folders are created)");
+  CommonOptions common;
+  std::string run_name = "run";
+  bool record_steps = false, list_keys = false;
+  OptionTexts texts;
+  texts.config = "TOML configuration file (default: the built-in paper scenario)";
+  texts.out = "results file to write (HDF5; missing folders are created)";
+  add_common_options(app, common, kConfigFile | kSet | kOut | kOverwrite | kCompression | kQuiet, texts);
   app.add_option("--run-name", run_name, "group name under /runs/ (default: run)");
-  app.add_flag("--overwrite", overwrite, "replace an existing results file");
-  app.add_option("--compression", compression,
-                 "deflate level of the datasets, 1 (fast) to 9 (small); 0, the default, stores them uncompressed "
-                 "(a third larger, written several times faster)")
-      ->check(CLI::Range(0, 9));
   app.add_flag("--record-steps", record_steps,
                "also record U and S at every accepted integrator step (HDF5 group steps/)");
   app.add_flag("--list-keys", list_keys, "print every configuration key with its type, default and meaning");
-  app.add_flag("-q,--quiet", quiet, "print nothing but errors (a run that fails still gets one line on stderr)");
   return run_main(app, argc, argv, "simulate", [&] {
     if (list_keys) {
       for (const auto& k : config::config_keys())
         fmt::print("{:<32} {:<24} default {:<22} {}\n", k.name, k.type, k.default_value, k.doc);
       return kExitOk;
     }
-    if (out_path.empty()) throw ConfigError("--out FILE.h5 is required");
-    std::optional<std::filesystem::path> file;
-    if (!config_path.empty()) file = config_path;
-    const config::LoadedConfig cfg = config::load_config(file, overrides);
+    if (common.out.empty()) throw ConfigError("--out FILE.h5 is required");
+    const config::LoadedConfig cfg = config::load_config(common.config_file(), common.overrides);
     check_output_size(cfg.scenario, record_steps);
-    check_output(out_path, overwrite);
+    check_output(common.out, common.overwrite);
 
     // The records go to the file as the run makes them (memory independent of the
     // horizon); the run keeps only the metrics window, for the summary and attributes.
-    ResultsFile results = create_results(out_path, overwrite);
-    results.set_compression(compression);
+    ResultsFile results = create_results(common.out, common.overwrite);
+    results.set_compression(common.compression);
     Attributes file_attrs = ensemble::program_file_attributes(cfg, "simulate");
     results.set_file_attributes(file_attrs);
     RunStreamWriter writer(results, run_name, record_steps,
@@ -62,17 +52,17 @@ int main(int argc, char** argv) {
     ensemble::keep_metrics_window(cfg.scenario, options);
     RunResult run;
     {
-      ProgressLine progress("simulate", cfg.scenario.t_final, progress_wanted(quiet));
+      ProgressLine progress("simulate", cfg.scenario.t_final, progress_wanted(common.quiet));
       options.progress = progress.clock();
       run = simulate(cfg.scenario, options);
     }
     writer.finish(run, ensemble::run_attributes(cfg.scenario, run));
     results.commit();
 
-    if (!quiet) {
+    if (!common.quiet) {
       const ensemble::RecordExtent extent{writer.rows(), writer.first_t(), writer.last_t()};
       std::cout << ensemble::run_summary(run_name, cfg.scenario, run, &extent);
-      std::cout << "  wrote " << out_path << " (/runs/" << run_name << ")" << std::endl;
+      std::cout << "  wrote " << common.out << " (/runs/" << run_name << ")" << std::endl;
     }
     report_failure("simulate", run_name, run);
     return run.status.ok() ? kExitOk : kExitRunFailed;

@@ -15,6 +15,7 @@
 #include <iostream>
 #include <thread>
 
+#include "experiments/common/options.hpp"
 #include "experiments/common/reporting.hpp"
 #include "config/sweep.hpp"
 #include "ensemble/runner.hpp"
@@ -60,22 +61,23 @@ int main(int argc, char** argv) {
   MpiSession mpi(argc, argv);
 #endif
   CLI::App app{"quadsim sweep: grid and Monte Carlo sweeps of a scenario, one summary row per run in one HDF5 file"};
-  std::string spec_path, out_path, csv_path;
-  std::vector<std::string> overrides;
+  std::string spec_path, csv_path;
+  CommonOptions common;
   int threads = 0;
-  bool resume = false, overwrite = false, quiet = false;
+  bool resume = false;
   app.add_option("spec", spec_path, "sweep specification: a configuration plus a [sweep] table (docs/sweeps.md)")
       ->required()
       ->check(CLI::ExistingFile);
-  app.add_option("--set", overrides, "override one configuration key of the base scenario (repeatable)")
-      ->take_all()
-      ->allow_extra_args(false);
-  app.add_option("--out", out_path, "results file (HDF5)")->required();
+  OptionTexts texts;
+  texts.set = "override one configuration key of the base scenario (repeatable)";
+  texts.out = "results file (HDF5)";
+  texts.overwrite = "replace an existing --out";
+  texts.quiet = "print nothing but errors (no progress)";
+  add_common_options(app, common, kSet | kOutRequired, texts);
   app.add_option("--threads", threads, "worker threads (default: every core; under mpirun: the cores per rank)");
   app.add_flag("--resume", resume, "continue the sweep in --out, skipping the runs it holds (a new sweep if absent)");
-  app.add_flag("--overwrite", overwrite, "replace an existing --out");
   app.add_option("--csv", csv_path, "also write the summary table as CSV when the sweep is complete");
-  app.add_flag("-q,--quiet", quiet, "print nothing but errors (no progress)");
+  add_common_options(app, common, kOverwrite | kQuiet, texts);
 
 #ifdef QUADSIM_WITH_MPI
   // Only rank 0 reads the command line and the specification; the others get the
@@ -84,11 +86,11 @@ int main(int argc, char** argv) {
 #endif
   const int code = run_main(app, argc, argv, "sweep", [&] {
     SweepOptions options;
-    options.out = out_path;
+    options.out = common.out;
     if (!csv_path.empty()) options.csv = csv_path;
     options.resume = resume;
-    options.overwrite = overwrite;
-    options.quiet = quiet;
+    options.overwrite = common.overwrite;
+    options.quiet = common.quiet;
     const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 #ifdef QUADSIM_WITH_MPI
     options.threads = threads != 0 ? threads : std::max(1, cores / mpi.ranks_on_this_node());
@@ -96,7 +98,7 @@ int main(int argc, char** argv) {
     options.threads = threads != 0 ? threads : cores;
 #endif
     check_output(options);
-    const SweepJob job = make_sweep_job(config::load_sweep_file(spec_path, overrides));
+    const SweepJob job = make_sweep_job(config::load_sweep_file(spec_path, common.overrides));
     install_stop_handlers();
     const SweepHooks hooks = binary_hooks();
     options.hooks = &hooks;

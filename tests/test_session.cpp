@@ -12,6 +12,7 @@
 //   Ball       h' = v, v' = -g, root h = 0 (falling): h(t) = h0 - g t^2 / 2 until h0 = 0
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <memory>
 #include <string>
@@ -208,6 +209,28 @@ TEST_P(EveryIntegratorSession, StepBudgetCountsEverySegment) {
   EXPECT_THROW(session->advance_to(1.0), std::logic_error);  // after a failure: reset first
   session->reset(0.0, x0);
   session->set_limits({});
+  EXPECT_EQ(session->advance_to(1.0).outcome, Advance::Outcome::kReached);
+}
+
+// The wall-time deadline is the session's too: past it, advance_to fails with TIME_BUDGET
+// at the first step check, keeps the point it reached, and a reset without it goes on.
+TEST_P(EveryIntegratorSession, DeadlineEndsTheAdvance) {
+  const auto method = integrator();
+  Forced system;
+  const std::vector<double> x0 = {1.0, 0.0};
+  auto session = method->start(system, 0.0, x0);
+  ASSERT_EQ(session->advance_to(0.5).outcome, Advance::Outcome::kReached);
+  const long steps_before = session->stats().steps;
+  session->set_limits(StepLimits(0, std::chrono::steady_clock::now() - std::chrono::seconds(1)));
+  const Advance late = session->advance_to(1.0);
+  ASSERT_EQ(late.outcome, Advance::Outcome::kFailed);
+  EXPECT_EQ(late.status.code, RunStatus::Code::kTimeBudget);
+  EXPECT_EQ(late.flag, "TIME_BUDGET");
+  EXPECT_GE(late.t, 0.5);
+  EXPECT_LT(late.t, 1.0);
+  EXPECT_LE(session->stats().steps, steps_before + 1);  // stopped at the first check
+  session->set_limits({});
+  session->reset(0.0, x0);
   EXPECT_EQ(session->advance_to(1.0).outcome, Advance::Outcome::kReached);
 }
 
