@@ -8,6 +8,8 @@ target_link_libraries(quadsim_bare_hdf5 PUBLIC quadsim::io)
 
 add_executable(quadsim_bench bench_closed_loop.cpp)
 target_link_libraries(quadsim_bench PRIVATE quadsim_bare_hdf5 quadsim::cli benchmark::benchmark)
+# BM_Mission loads the shipped missions from the source tree.
+target_compile_definitions(quadsim_bench PRIVATE QUADSIM_CONFIGS_DIR="${PROJECT_SOURCE_DIR}/experiments/configs")
 
 # The paper scenario's closed loop written by hand (bench/handwritten/): the reference
 # the engine's speed is measured against. Nothing of the engine, the same Boost.Odeint

@@ -14,10 +14,10 @@
 
 #include "analysis/metrics.hpp"
 #include "bench/bare_hdf5/bare_hdf5_writer.hpp"
+#include "config/toml.hpp"
 #include "engine/closed_loop.hpp"
 #include "engine/simulation.hpp"
 #include "experiments/common/allocator.hpp"
-#include "config/toml.hpp"
 #include "experiments/common/reporting.hpp"
 #include "io/hdf5_file.hpp"
 #include "io/run_schema.hpp"
@@ -299,6 +299,52 @@ BENCHMARK_CAPTURE(BM_PaperSwitching, event_rk45, std::string("rk45"), true)->Uni
 BENCHMARK_CAPTURE(BM_PaperSwitching, tanh1e-3_rk45, std::string("rk45"), false)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_PaperSwitching, event_rk4, std::string("rk4"), true)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_PaperSwitching, tanh1e-3_rk4, std::string("rk4"), false)->Unit(benchmark::kMillisecond);
+
+// The paper scenario under a sampled controller (docs/model.md §15): the loop resets the
+// integrator's session at every sample (docs/model.md §8.4). The targets of the
+// sampled-data work compare cvode_bdf with rk45 at 10 kHz, and cvode_bdf at 1 kHz with
+// BM_PaperScenario/cvode_bdf (docs/performance.md §14).
+void BM_PaperSampled(benchmark::State& state, std::string integrator, double rate, JacobianSource jacobian) {
+  Scenario sc = paper_scenario(ReachingLaw::kNominal);
+  sc.integrator = integrator;
+  sc.controller.sample_rate = rate;
+  sc.jacobian = jacobian;
+  time_runs(state, sc);
+}
+BENCHMARK_CAPTURE(BM_PaperSampled, cvode_bdf_1kHz, std::string("cvode_bdf"), 1e3, JacobianSource::kDifferenceQuotient)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PaperSampled, cvode_bdf_analytic_1kHz, std::string("cvode_bdf"), 1e3, JacobianSource::kAnalytic)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PaperSampled, rk45_1kHz, std::string("rk45"), 1e3, JacobianSource::kDifferenceQuotient)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PaperSampled, cvode_bdf_10kHz, std::string("cvode_bdf"), 1e4, JacobianSource::kDifferenceQuotient)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PaperSampled, cvode_bdf_analytic_10kHz, std::string("cvode_bdf"), 1e4, JacobianSource::kAnalytic)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PaperSampled, rk45_10kHz, std::string("rk45"), 1e4, JacobianSource::kDifferenceQuotient)
+    ->Unit(benchmark::kMillisecond);
+
+// The shipped missions (experiments/configs/waypoints.toml, figure_eight.toml), loaded
+// as a user's file is: the components' cost beside the paper scenario's fast path.
+void BM_Mission(benchmark::State& state, std::string file, std::string integrator) {
+  Scenario sc;
+  try {
+    sc = config::load_config(std::filesystem::path(QUADSIM_CONFIGS_DIR) / file, {}).scenario;
+  } catch (const std::exception& e) {
+    state.SkipWithError(e.what());
+    return;
+  }
+  sc.integrator = integrator;
+  time_runs(state, sc);
+}
+BENCHMARK_CAPTURE(BM_Mission, waypoints_cvode_bdf, std::string("waypoints.toml"), std::string("cvode_bdf"))
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Mission, waypoints_rk45, std::string("waypoints.toml"), std::string("rk45"))
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Mission, figure_eight_cvode_bdf, std::string("figure_eight.toml"), std::string("cvode_bdf"))
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Mission, figure_eight_rk45, std::string("figure_eight.toml"), std::string("rk45"))
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace quadsim
