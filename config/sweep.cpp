@@ -1,22 +1,16 @@
 #include "config/sweep.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <limits>
 
-
 namespace quadsim::config {
 
 namespace {
-
-std::string join(const std::vector<std::string>& items) {
-  std::string out;
-  for (const auto& s : items) out += (out.empty() ? "" : ", ") + s;
-  return out;
-}
 
 std::optional<double> number_of(const toml::node& node) {
   if (auto f = node.as_floating_point()) return f->get();
@@ -155,7 +149,7 @@ RandomAxis random_axis(const Entry& e, const std::string& origin) {
     if (p == "distribution") continue;
     if (std::find(valid.begin(), valid.end(), p) == valid.end())
       throw ConfigError(fmt::format("{}{}: '{}' is not a parameter of the {} distribution; its parameters: {}",
-                                    where_of(pv, origin), name, p, k, join(valid)));
+                                    where_of(pv, origin), name, p, k, fmt::join(valid, ", ")));
     const auto v = number_of(pv);
     if (!v || !std::isfinite(*v))
       throw ConfigError(fmt::format("{}{}.{} = {}: expected a finite number", where_of(pv, origin), name, p,
@@ -270,7 +264,7 @@ SweepConfig load_sweep_config(const std::string& text, const std::string& origin
     if (std::find(keys.begin(), keys.end(), key) == keys.end()) {
       const std::string hint = nearest(key, keys);
       throw ConfigError(fmt::format("{}unknown key 'sweep.{}'{}; valid keys of [sweep]: {}", where_of(v, origin), key,
-                                    hint.empty() ? "" : " (did you mean 'sweep." + hint + "'?)", join(keys)));
+                                    hint.empty() ? "" : " (did you mean 'sweep." + hint + "'?)", fmt::join(keys, ", ")));
     }
   }
   if (const auto* n = sweep->get("seed")) {

@@ -1,6 +1,7 @@
 #include "config/value.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <cmath>
@@ -8,12 +9,6 @@
 
 namespace quadsim::config {
 namespace {
-
-std::string join(const std::vector<std::string>& items) {
-  std::string out;
-  for (const auto& s : items) out += (out.empty() ? "" : ", ") + s;
-  return out;
-}
 
 std::size_t edit_distance(std::string_view a, std::string_view b) {
   std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
@@ -140,7 +135,7 @@ void check_section(const std::string& section, const std::string& where) {
   if (std::find(sections.begin(), sections.end(), section) != sections.end()) return;
   const std::string hint = nearest(section, sections);
   throw ConfigError(fmt::format("{}unknown section [{}]{}; valid sections: {}", where, section,
-                                hint.empty() ? "" : " (did you mean [" + hint + "]?)", join(sections)));
+                                hint.empty() ? "" : " (did you mean [" + hint + "]?)", fmt::join(sections, ", ")));
 }
 
 KeyPath find_key(const std::string& full_name, const std::string& where) {
@@ -172,7 +167,7 @@ KeyPath find_key(const std::string& full_name, const std::string& where) {
     }
     throw ConfigError(fmt::format("{}unknown key '{}'{}; valid keys of [{}]: {}", where, full_name,
                                   suggestion.empty() ? "" : " (did you mean '" + suggestion + "'?)", prefix,
-                                  join(children)));
+                                  fmt::join(children, ", ")));
   }
   throw ConfigError(fmt::format("{}unknown key '{}'", where, full_name));
 }
@@ -205,11 +200,11 @@ KeyValue key_value(const ScenarioKey& key, const InputValue& v, const std::strin
     case KeyType::kChoice: {
       const std::vector<std::string> names = key.choices();
       if (v.kind != InputValue::Kind::kString)
-        throw ConfigError(fmt::format("{}{} = {}: expected one of {}", where, name, got, join(names)));
+        throw ConfigError(fmt::format("{}{} = {}: expected one of {}", where, name, got, fmt::join(names, ", ")));
       if (std::find(names.begin(), names.end(), v.string) == names.end()) {
         const std::string hint = nearest(v.string, names);
         throw ConfigError(fmt::format("{}{} = \"{}\": unknown value{}; valid values: {}", where, name, v.string,
-                                      hint.empty() ? "" : " (did you mean \"" + hint + "\"?)", join(names)));
+                                      hint.empty() ? "" : " (did you mean \"" + hint + "\"?)", fmt::join(names, ", ")));
       }
       return v.string;
     }

@@ -152,6 +152,33 @@ TEST(TableReference, QuinticSplineIsAccurateAndSmooth) {
   }
 }
 
+// What the spline references refuse, in one line that names the key: times that do not
+// increase, arrays of another length than the times (yaw may be empty: 0 throughout).
+TEST(SplineReferences, BadSamplesAreNamed) {
+  const auto message = [](const std::vector<std::string>& overrides) -> std::string {
+    try {
+      validate(with(overrides));
+    } catch (const ConfigError& e) {
+      return e.what();
+    }
+    return "(accepted)";
+  };
+  EXPECT_EQ(message({"reference.kind=waypoints", "reference.waypoints.times=[0, 2, 2]",
+                     "reference.waypoints.x=[0, 1, 2]", "reference.waypoints.y=[0, 0, 0]",
+                     "reference.waypoints.z=[0, 1, 1]"}),
+            "reference.waypoints.times[2] = 2: expected strictly increasing times (reference.waypoints.times[1] = 2)");
+  EXPECT_EQ(message({"reference.kind=waypoints", "reference.waypoints.times=[0, 2, 4]",
+                     "reference.waypoints.x=[0, 1]", "reference.waypoints.y=[0, 0, 0]",
+                     "reference.waypoints.z=[0, 1, 1]"}),
+            "reference.waypoints.x: 2 values for 3 times (reference.waypoints.times)");
+  EXPECT_EQ(message({"reference.kind=table", "reference.table.t=[0, 1, 2]", "reference.table.x=[0, 1, 2]",
+                     "reference.table.y=[0, 0, 0]", "reference.table.z=[0, 1, 1]", "reference.table.yaw=[0, 1]"}),
+            "reference.table.yaw: 2 values for 3 times (reference.table.t); or none for 0");
+  EXPECT_EQ(message({"reference.kind=table", "reference.table.t=[0, 1, 2]", "reference.table.x=[0, 1, 2]",
+                     "reference.table.y=[0, 0, 0]", "reference.table.z=[0, 1, 1]"}),
+            "(accepted)");
+}
+
 // ---- missions -------------------------------------------------------------------------
 
 // The bound on a mission's tracking error (stated in docs/model.md §5.1). The surface of

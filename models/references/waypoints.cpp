@@ -9,38 +9,10 @@
 #include <string>
 
 #include "models/references/registry.hpp"
+#include "models/references/spline_reference.hpp"
 #include "models/spline.hpp"
 
 namespace quadsim {
-namespace {
-
-struct WaypointsReference final : Reference {
-  WaypointsReference(InterpolatingSpline x_, InterpolatingSpline y_, InterpolatingSpline z_, InterpolatingSpline yaw_)
-      : x(std::move(x_)), y(std::move(y_)), z(std::move(z_)), yaw(std::move(yaw_)) {}
-  InterpolatingSpline x, y, z, yaw;
-  ReferenceSample sample(double t) const override {
-    ReferenceSample r;
-    double d[3];
-    const auto axis = [&](const InterpolatingSpline& s, AxisReference& a) {
-      s.evaluate(t, d);
-      a = {d[0], d[1], d[2]};
-    };
-    axis(x, r.x);
-    axis(y, r.y);
-    axis(z, r.z);
-    axis(yaw, r.psi);
-    set_yaw_trig(r);
-    return r;
-  }
-};
-
-std::string list(const std::vector<double>& v) {
-  std::string out = "[";
-  for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + std::to_string(v[i]);
-  return out + "]";
-}
-
-}  // namespace
 
 ReferenceInfo waypoints_reference_info() {
   ReferenceInfo info;
@@ -57,26 +29,8 @@ ReferenceInfo waypoints_reference_info() {
       {"yaw", "psi_d at each waypoint (rad); empty: 0 throughout", std::vector<double>{}},
   };
   info.make = [](const Parameters& p) {
-    const std::vector<double>& t = p.numbers("times");
-    for (std::size_t i = 1; i < t.size(); ++i)
-      if (!(t[i] > t[i - 1]))
-        throw std::invalid_argument(p.key("times") + " = " + list(t) + ": expected strictly increasing times");
-    std::vector<double> yaw = p.numbers("yaw");
-    if (yaw.empty()) yaw.assign(t.size(), 0.0);
-    for (const char* name : {"x", "y", "z"})
-      if (p.numbers(name).size() != t.size())
-        throw std::invalid_argument(p.key(name) + ": " + std::to_string(p.numbers(name).size()) + " values for " +
-                                    std::to_string(t.size()) + " waypoint times (" + p.key("times") + ")");
-    if (yaw.size() != t.size())
-      throw std::invalid_argument(p.key("yaw") + ": " + std::to_string(yaw.size()) + " values for " +
-                                  std::to_string(t.size()) + " waypoint times (" + p.key("times") +
-                                  "); or none for 0");
     constexpr int kSnap = 4;  // minimise the 4th derivative: degree 7
-    const auto spline = [&](const std::vector<double>& v) {
-      return InterpolatingSpline(t, v, kSnap, InterpolatingSpline::Ends::kClamped);
-    };
-    return std::make_shared<WaypointsReference>(spline(p.numbers("x")), spline(p.numbers("y")), spline(p.numbers("z")),
-                                        spline(yaw));
+    return make_spline_reference(p, "times", kSnap, InterpolatingSpline::Ends::kClamped);
   };
   return info;
 }
