@@ -23,21 +23,26 @@ Attributes scenario_attributes(const Scenario& scenario) {
 
 Scenario scenario_from_attributes(const Hdf5Reader& file, const std::string& group) {
   Scenario s;
-  // Aliases first (old files), so that a key written beside its alias wins.
-  for (const bool aliases : {true, false}) {
-    for (const ScenarioKey& k : scenario_keys()) {
-      if (k.is_alias() != aliases) continue;
-      const std::string name = k.full_name();
-      const std::optional<AttributeValue> value = file.attribute(group, name);
-      if (!value) continue;
-      InputValue input = std::visit([](const auto& x) { return input_of(KeyValue(x)); }, *value);
-      // A numeric attribute of one value may have been written as an array of one.
-      try {
-        set_value(s, KeyPath{&k, -1}, input, "");
-      } catch (const ConfigError& e) {
-        throw ResultsFileError(fmt::format("{}:{}: attribute {}: {}", file.path().string(), group, name, e.what()));
-      }
+  std::vector<PendingValue> values;
+  for (const ScenarioKey& k : scenario_keys()) {
+    const std::string name = k.full_name();
+    const std::optional<AttributeValue> value = file.attribute(group, name);
+    if (!value) continue;
+    InputValue input = std::visit([](const auto& x) { return input_of(KeyValue(x)); }, *value);
+    // A number written as an array of one (h5py writes np.array([x]) so) is that number.
+    if ((k.type == KeyType::kFloat || k.type == KeyType::kInteger) && input.kind == InputValue::Kind::kArray &&
+        input.items.size() == 1)
+    {
+      InputValue number = input.items.front();
+      input = std::move(number);
     }
+    values.push_back({KeyPath{&k, -1}, std::move(input), fmt::format("{}:{}: attribute ", file.path().string(), group)});
+  }
+  // Old files have aliases beside nothing; a key written beside its alias wins.
+  try {
+    set_values(s, values);
+  } catch (const ConfigError& e) {
+    throw ResultsFileError(e.what());
   }
   // The default window was written as the window in effect (scenario_attributes): it reads
   // back as the default, so that the configuration follows t_final as before.

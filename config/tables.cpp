@@ -132,8 +132,8 @@ void set(Scenario& s, const std::string& key, const std::vector<double>& values)
 void read_table_files(Scenario& s, const std::filesystem::path& folder) {
   if (s.reference.kind == "table") {
     const std::string file = std::get<std::string>(find_scenario_key("reference.table.file")->get(s));
-    const auto& t = std::get<std::vector<double>>(find_scenario_key("reference.table.t")->get(s));
-    if (!file.empty() && t.empty()) {
+    const bool has_samples = !std::get<std::vector<double>>(find_scenario_key("reference.table.t")->get(s)).empty();
+    if (!file.empty() && !has_samples) {
       const std::string key = "reference.table.file";
       const Columns c = read_file(file, folder, key, {"t", "x", "y", "z", "yaw"}, 4);
       for (const char* name : {"t", "x", "y", "z"}) set(s, std::string("reference.table.") + name, column(c, name, key, file));
@@ -144,8 +144,8 @@ void read_table_files(Scenario& s, const std::filesystem::path& folder) {
     if (s.disturbance[ch].kind != "table") continue;
     const std::string prefix = "disturbance." + std::string(kDisturbanceChannels[ch]) + ".table.";
     const std::string file = std::get<std::string>(find_scenario_key(prefix + "file")->get(s));
-    const auto& t = std::get<std::vector<double>>(find_scenario_key(prefix + "t")->get(s));
-    if (file.empty() || !t.empty()) continue;
+    const bool has_samples = !std::get<std::vector<double>>(find_scenario_key(prefix + "t")->get(s)).empty();
+    if (file.empty() || has_samples) continue;
     const std::string key = prefix + "file";
     const Columns c = read_file(file, folder, key, {"t", "values"}, 2);
     std::string name = std::get<std::string>(find_scenario_key(prefix + "column")->get(s));
@@ -162,6 +162,17 @@ void read_table_files(Scenario& s, const std::filesystem::path& folder) {
     set(s, prefix + "t", column(c, "t", key, file));
     set(s, prefix + "values", column(c, name, key, file));
   }
+}
+
+void reread_table_files(Scenario& s, const std::string& file_key, const std::filesystem::path& folder) {
+  const auto empty = [&s](const std::string& prefix, std::initializer_list<const char*> arrays) {
+    for (const char* a : arrays) set(s, prefix + a, {});
+  };
+  if (file_key == "reference.table.file") empty("reference.table.", {"t", "x", "y", "z", "yaw"});
+  for (const std::string_view ch : kDisturbanceChannels)
+    if (file_key == "disturbance.all.table.file" || file_key == "disturbance." + std::string(ch) + ".table.file")
+      empty("disturbance." + std::string(ch) + ".table.", {"t", "values"});
+  read_table_files(s, folder);
 }
 
 }  // namespace quadsim::config

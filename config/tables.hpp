@@ -15,5 +15,10 @@ namespace quadsim::config {
 // empty); a relative name is taken relative to `folder` (the configuration file's).
 // Throws ConfigError naming the key, the file and what is wrong with it.
 void read_table_files(Scenario& scenario, const std::filesystem::path& folder);
+// After `file_key` (reference.table.file, disturbance.<channel>.table.file or
+// disturbance.all.table.file) was set anew: the samples of its tables emptied and read
+// again from the new file (Config.set in Python, where a file replaces the samples of the
+// one before it).
+void reread_table_files(Scenario& scenario, const std::string& file_key, const std::filesystem::path& folder);
 
 }  // namespace quadsim::config

@@ -20,20 +20,24 @@ std::string trim(std::string s) {
 
 // Every value of a section's table, nested tables walked: the key `prefix.name` of each
 // (a table is a value only where a key takes one, which none does).
-void apply_entries(const toml::table& table, const std::string& prefix, Scenario& scenario, const std::string& origin) {
+void collect_entries(const toml::table& table, const std::string& prefix, const std::string& origin,
+                     std::vector<PendingValue>& out) {
   for (auto&& [k, v] : table) {
     const std::string name = prefix + "." + std::string(k.str());
     const std::string where = where_of(v, origin);
     if (const auto* inner = v.as_table(); inner != nullptr && find_scenario_key(name) == nullptr) {
-      apply_entries(*inner, name, scenario, origin);
+      collect_entries(*inner, name, origin, out);
       continue;
     }
-    set_value(scenario, find_key(name, where), input_of(v), where);
+    out.push_back({find_key(name, where), input_of(v), where});
   }
 }
 
+// The sections' values, the general before the particular (set_values): a TOML table's
+// keys come sorted, so that the file's order cannot say which of an alias and its key wins.
 void apply_table(const toml::table& root, Scenario& scenario, const std::string& origin,
                  const std::vector<std::string>& skip = {}) {
+  std::vector<PendingValue> values;
   for (auto&& [section_key, section_node] : root) {
     const std::string section(section_key.str());
     if (std::find(skip.begin(), skip.end(), section) != skip.end()) continue;
@@ -41,8 +45,9 @@ void apply_table(const toml::table& root, Scenario& scenario, const std::string&
     check_section(section, where);
     const auto* table = section_node.as_table();
     if (!table) throw ConfigError(fmt::format("{}'{}' must be a table [{}]", where, section, section));
-    apply_entries(*table, section, scenario, origin);
+    collect_entries(*table, section, origin, values);
   }
+  set_values(scenario, values);
 }
 
 // The folder relative file names of a configuration are read from: its file's.

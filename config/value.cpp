@@ -10,18 +10,6 @@
 namespace quadsim::config {
 namespace {
 
-std::size_t edit_distance(std::string_view a, std::string_view b) {
-  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    cur[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j)
-      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
-    std::swap(prev, cur);
-  }
-  return prev[b.size()];
-}
-
 std::vector<std::string> split_dots(const std::string& s) {
   std::vector<std::string> parts;
   std::size_t start = 0;
@@ -120,16 +108,6 @@ InputValue input_of(const KeyValue& v) {
   return InputValue::of(std::move(items));
 }
 
-std::string nearest(const std::string& word, const std::vector<std::string>& candidates) {
-  std::string best;
-  std::size_t best_d = std::string::npos;
-  for (const auto& c : candidates) {
-    const std::size_t d = edit_distance(word, c);
-    if (d < best_d) best_d = d, best = c;
-  }
-  return best_d <= std::max<std::size_t>(3, word.size() / 2) ? best : std::string();
-}
-
 void check_section(const std::string& section, const std::string& where) {
   const auto& sections = scenario_sections();
   if (std::find(sections.begin(), sections.end(), section) != sections.end()) return;
@@ -201,11 +179,7 @@ KeyValue key_value(const ScenarioKey& key, const InputValue& v, const std::strin
       const std::vector<std::string> names = key.choices();
       if (v.kind != InputValue::Kind::kString)
         throw ConfigError(fmt::format("{}{} = {}: expected one of {}", where, name, got, fmt::join(names, ", ")));
-      if (std::find(names.begin(), names.end(), v.string) == names.end()) {
-        const std::string hint = nearest(v.string, names);
-        throw ConfigError(fmt::format("{}{} = \"{}\": unknown value{}; valid values: {}", where, name, v.string,
-                                      hint.empty() ? "" : " (did you mean \"" + hint + "\"?)", fmt::join(names, ", ")));
-      }
+      check_choice(key, v.string, where);
       return v.string;
     }
     case KeyType::kText:
@@ -245,6 +219,28 @@ void set_value(Scenario& scenario, const KeyPath& path, const InputValue& v, con
   std::vector<double> values = std::get<std::vector<double>>(key.get(scenario));
   values.at(static_cast<std::size_t>(path.element)) = *n;
   key.set(scenario, values);
+}
+
+namespace {
+
+int precedence(const KeyPath& path) {
+  const ScenarioKey& key = *path.key;
+  if (path.element >= 0) return 4;
+  if (!key.is_alias()) return 3;
+  if (key.alias_of.find("<each channel>") == std::string::npos) return 2;
+  return key.section == "disturbance" ? 1 : 0;
+}
+
+}  // namespace
+
+void set_values(Scenario& scenario, const std::vector<PendingValue>& values) {
+  std::vector<const PendingValue*> order;
+  order.reserve(values.size());
+  for (const PendingValue& v : values) order.push_back(&v);
+  std::stable_sort(order.begin(), order.end(), [](const PendingValue* a, const PendingValue* b) {
+    return precedence(a->path) < precedence(b->path);
+  });
+  for (const PendingValue* v : order) set_value(scenario, v->path, v->value, v->where);
 }
 
 }  // namespace quadsim::config

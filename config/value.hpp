@@ -56,7 +56,21 @@ KeyValue key_value(const ScenarioKey& key, const InputValue& v, const std::strin
 // scenario is unchanged). The relations between keys are validate()'s.
 void set_value(Scenario& scenario, const KeyPath& path, const InputValue& v, const std::string& where);
 
-// The candidate nearest to word (edit distance), for "did you mean" hints; empty if none is close.
-std::string nearest(const std::string& word, const std::vector<std::string>& candidates);
+// One value of a configuration source, its key found, not yet set.
+struct PendingValue {
+  KeyPath path;
+  InputValue value;
+  std::string where;
+};
+// Sets the values of one source (a file, a dict, a results file's attributes) so that the
+// particular wins over the general whatever their order there (a TOML table's keys come
+// sorted, not in the file's order): first the aliases of every channel
+// (scenario.disturbance_*, then disturbance.all.*), then the other aliases
+// (reference.radius), then the keys, then the elements of array keys; within each rank,
+// in the source's order.
+void set_values(Scenario& scenario, const std::vector<PendingValue>& values);
+
+// nearest(word, candidates): engine/scenario_keys.hpp.
+using quadsim::nearest;
 
 }  // namespace quadsim::config

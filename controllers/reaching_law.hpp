@@ -1,9 +1,10 @@
 #pragma once
 // Reaching laws (docs/model.md §4.3, §4.6) as a registry (docs/extending.md §4): each law
 // is one file under controllers/reaching_laws/, a type with its name, the states it adds
-// to the closed loop and two functions: its part of the controller's prepare() (the
-// gains q_j from S_j and its states, the derivatives of gain states, what it adds to
-// w_j) and of finish() (the derivatives of integral states, from the switch values). The
+// to the closed loop and three functions: prepare() (its part of the controller's
+// preparation: the gains q_j from S_j and its states, the derivatives of gain states,
+// what it adds to w_j), rates() (the derivatives of integral states, from the switch
+// values) and gain() (one channel's q_j, for the equivalent values of event mode). The
 // built-in laws are listed once, in BuiltinReachingLaws (controllers/reaching_laws/builtin.hpp):
 // their entries in the registry and the closed loop's right-hand sides compiled for each
 // (docs/performance.md §10) are made from that list. A law added at run time

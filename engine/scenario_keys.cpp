@@ -528,7 +528,13 @@ void set_key(Scenario& scenario, const std::string& full_name, const KeyValue& v
   // An integer for a float key, as the front ends take one.
   KeyValue v = value;
   if (key->type == KeyType::kFloat && std::holds_alternative<long>(v)) v = static_cast<double>(std::get<long>(v));
-  if (key->type == KeyType::kInteger && std::holds_alternative<double>(v)) v = static_cast<long>(std::get<double>(v));
+  // A whole number for an integer key (2.0, 1e6), as the front ends take one.
+  if (key->type == KeyType::kInteger && std::holds_alternative<double>(v)) {
+    const double d = std::get<double>(v);
+    if (!(d == std::floor(d) && std::abs(d) <= 9e18))
+      throw ConfigError(fmt::format("set_key: {} = {}: expected an integer", full_name, format_double(d)));
+    v = static_cast<long>(d);
+  }
   const bool matches = (key->type == KeyType::kFloat && std::holds_alternative<double>(v)) ||
                        (key->type == KeyType::kInteger && std::holds_alternative<long>(v)) ||
                        ((key->type == KeyType::kChoice || key->type == KeyType::kText) &&
@@ -612,17 +618,41 @@ void check_element(const ScenarioKey& key, std::size_t index, double v, const st
   check_number(key, v, false, fmt::format("{}[{}]", key.full_name(), index), format_double(v), where);
 }
 
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    cur[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j)
+      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
+    std::swap(prev, cur);
+  }
+  return prev[b.size()];
+}
+
+std::string nearest(const std::string& word, const std::vector<std::string>& candidates) {
+  std::string best;
+  std::size_t best_d = std::string::npos;
+  for (const auto& c : candidates) {
+    const std::size_t d = edit_distance(word, c);
+    if (d < best_d) best_d = d, best = c;
+  }
+  return best_d <= std::max<std::size_t>(3, word.size() / 2) ? best : std::string();
+}
+
+void check_choice(const ScenarioKey& key, const std::string& value, const std::string& where) {
+  const std::vector<std::string> names = key.choices();
+  if (std::find(names.begin(), names.end(), value) != names.end()) return;
+  const std::string hint = nearest(value, names);
+  throw ConfigError(fmt::format("{}{} = \"{}\": unknown value{}; valid values: {}", where, key.full_name(), value,
+                                hint.empty() ? "" : " (did you mean \"" + hint + "\"?)", join(names)));
+}
+
 void check_key_value(const ScenarioKey& key, const KeyValue& v, const std::string& where) {
   switch (key.type) {
     case KeyType::kFloat: check_value(key, std::get<double>(v), where); break;
     case KeyType::kInteger: check_value(key, std::get<long>(v), where); break;
-    case KeyType::kChoice: {
-      const std::vector<std::string> names = key.choices();
-      const std::string& s = std::get<std::string>(v);
-      if (std::find(names.begin(), names.end(), s) == names.end())
-        throw ConfigError(fmt::format("{}{}: not a valid value; valid values: {}", where, key.full_name(), join(names)));
-      break;
-    }
+    case KeyType::kChoice: check_choice(key, std::get<std::string>(v), where); break;
     case KeyType::kText: break;
     case KeyType::kFloats: {
       const auto& a = std::get<std::vector<double>>(v);

@@ -95,6 +95,12 @@ void check_value(const ScenarioKey& key, long v, const std::string& where = {});
 void check_element(const ScenarioKey& key, std::size_t index, double v, const std::string& where = {});
 // Every check of the key on a value of its type (numbers, lengths, elements, choices).
 void check_key_value(const ScenarioKey& key, const KeyValue& v, const std::string& where = {});
+// A choice key's value: ConfigError "<where><key> = "x": unknown value (did you mean
+// "y"?); valid values: ..." unless it is one of key.choices().
+void check_choice(const ScenarioKey& key, const std::string& value, const std::string& where = {});
+// The candidate nearest to word (edit distance), for "did you mean" hints; empty if none
+// is close.
+std::string nearest(const std::string& word, const std::vector<std::string>& candidates);
 
 // Sets the key (an alias too) named `full_name` to a value of its type, with the key's
 // checks (ConfigError otherwise): for scenarios built in code ("controller.epsilon",

@@ -97,6 +97,9 @@ LoopResult run_loop(const Integrator& integrator, const OdeSystem& system, const
     recorder.outputs_at(t, x);
     return end(*status, {});
   }
+  if (!std::all_of(x.begin(), x.end(), [](double v) { return std::isfinite(v); }))
+    return end({RunStatus::Code::kNonFinite, t, fmt::format("NON_FINITE state at the start, t = {:.17g} s{}", t, hooks.context())},
+               {});
 
   std::unique_ptr<IntegratorSession> session;
   try {
@@ -116,9 +119,11 @@ LoopResult run_loop(const Integrator& integrator, const OdeSystem& system, const
     const double sample = hooks.next_sample(t);
     const double jump = next_jump < jumps.size() && jumps[next_jump] < t_end ? jumps[next_jump]
                                                                               : std::numeric_limits<double>::infinity();
+    // A jump at a sample instant is both: the segment ends one ulp before it as at any
+    // jump, and the sample is taken at the jump, with the value from the jump on.
     const bool at_sample = sample <= t_end && sample <= jump;
-    const bool at_jump = jump < t_end && jump < sample;
-    const double boundary = at_sample ? sample : at_jump ? jump : t_end;
+    const bool at_jump = jump < t_end && jump <= sample;
+    const double boundary = at_jump ? jump : at_sample ? sample : t_end;
     recorder.set_sample_boundary(at_sample || at_jump ? std::optional<double>(boundary) : std::nullopt);
     // A segment that ends at a jump ends one ulp before it, so that no evaluation of it
     // sees the value from the jump on (a step disturbance is right-continuous); the next
@@ -142,10 +147,12 @@ LoopResult run_loop(const Integrator& integrator, const OdeSystem& system, const
     if (at_jump) {  // the right-hand side jumps here: the integrator restarts
       t = boundary;
       if (std::optional<RunStatus> status = hooks.on_jump(t, x)) return end(*status, session->stats());
-      session->reset(t, x, IntegratorSession::Restart::kKeepStep);
-      recorder.outputs_at(t, x);
-      recorder.step(t, x);  // the new segment's start, one ulp after the last one's end
-      continue;
+      if (!at_sample) {
+        session->reset(t, x, IntegratorSession::Restart::kKeepStep);
+        recorder.outputs_at(t, x);
+        recorder.step(t, x);  // the new segment's start, one ulp after the last one's end
+        continue;
+      }
     }
     if (!at_sample) return end(RunStatus::success(t), session->stats());
     // The deadline, before the sample is taken (a run of many short segments spends its
@@ -165,7 +172,7 @@ LoopResult run_loop(const Integrator& integrator, const OdeSystem& system, const
     }
     session->reset(t, x, IntegratorSession::Restart::kKeepStep);
     recorder.outputs_at(t, x);
-    if (observers.record_sample_restarts) recorder.step(t, x);
+    if (observers.record_sample_restarts || at_jump) recorder.step(t, x);
   }
 }
 

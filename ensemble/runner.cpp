@@ -393,7 +393,9 @@ int run_sweep(const SweepJob& job, const SweepOptions& options, RemoteWorkers* r
   FinalReport report;
   const int all_threads = options.threads + (remote ? remote->threads() : 0);
   try {
-    report = finalize(job, options, all_threads, io);
+    // The kept trajectories are integrated again here, on this process's threads only
+    // (the remote ranks have finished).
+    report = finalize(job, options, options.threads, io);
   } catch (const Interrupted&) {
     throw SweepInterrupted{total, total, true};
   }

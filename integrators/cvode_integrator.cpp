@@ -275,6 +275,9 @@ class CvodeSession final : public IntegratorSession {
   Advance::Outcome do_advance(double t_boundary) override;
   void do_reset(double t, std::span<const double> x, Restart restart) override;
   IntegratorStats do_stats() const override;
+  // After a root CVODE stands at the end of the step it found the root in
+  // (CVodeSetStopTime refuses a stop before it).
+  double committed_to() const override { return after_root_ ? std::max(t(), t_step_end_) : t(); }
 
   // x(s) on the last step, from CVODE's Nordsieck history (CVodeGetDky).
   struct Interpolant {

@@ -104,9 +104,11 @@ Advance::Outcome Rk4Session::do_advance(double t_end) {
     check_step(t_, t_end);
     // Grid t0 + k h (no accumulated round-off); a remainder below 1e-9 h is merged into
     // the last step instead of becoming a step of its own.
-    t_new_ = t_grid_ + static_cast<double>(k_) * h;
-    if (t_new_ >= t_end - 1e-9 * h) t_new_ = t_end;
-    ++k_;
+    // A boundary between two grid points ends a shorter step there; the grid goes on
+    // from the same point at the next advance.
+    const double grid = t_grid_ + static_cast<double>(k_) * h;
+    t_new_ = grid >= t_end - 1e-9 * h ? t_end : grid;
+    if (grid <= t_end + 1e-9 * h) ++k_;
     step(rhs, t_new_ - t_);
     rhs(x_new_, dxdt_new_, t_new_);
     if (accept_step(t_, t_new_, x_new_, x_of_t)) return Advance::Outcome::kRoot;

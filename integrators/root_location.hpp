@@ -95,6 +95,7 @@ class ExplicitStepSession : public IntegratorSession {
 
   // The session stopped at a root inside its last step.
   bool inside_step() const { return inside_step_; }
+  double committed_to() const override { return inside_step_ ? t_b_ : t(); }
   // Goes on inside that step: the next root in its rest (stands there, true), or the rest
   // reported up to the step's end (false: the caller completes the step).
   bool resume_step(const StepInterpolant& x_of_t);

@@ -48,6 +48,10 @@ Advance IntegratorSession::advance_to(double t_boundary) {
   if (!(std::isfinite(t_boundary) && t_boundary >= t_))
     throw std::invalid_argument(name_ + "::advance_to: t_boundary = " + text_of(t_boundary) +
                                 ": expected a finite time >= t = " + text_of(t_));
+  if (const double committed = committed_to(); t_boundary < committed)
+    throw std::invalid_argument(name_ + "::advance_to: t_boundary = " + text_of(t_boundary) +
+                                " lies inside the step the last root was found in, which ends at t = " +
+                                text_of(committed) + ": reset() at the root first");
   const auto begin = std::chrono::steady_clock::now();
   Advance advance;
   std::fill(roots_found_.begin(), roots_found_.end(), 0);

@@ -125,8 +125,13 @@ class IntegratorSession {
   void set_limits(const StepLimits& limits) { limits_ = limits; }
   const StepLimits& limits() const { return limits_; }
 
-  // Throws std::invalid_argument for a boundary before t() or not finite.
+  // Throws std::invalid_argument for a boundary before t() or not finite, or, after a
+  // root, inside the rest of the step the root was found in (before committed_to():
+  // reset() at the root first, or advance to a later boundary).
   Advance advance_to(double t_boundary);
+  // How far the method has integrated: t(), or after a root the end of the step it was
+  // found in (the Runge-Kutta step stopped inside, CVODE's internal time).
+  virtual double committed_to() const { return t_; }
   // How the method restarts: its first step estimated anew (as a new session would), or
   // the step size it had reached (a restart at a discontinuity of the right-hand side
   // only, such as a sample of a digital controller: the solution is continuous and its

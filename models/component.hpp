@@ -7,6 +7,7 @@
 // call of add() from any code before the first run.
 
 #include <cstddef>
+#include <cstdio>
 #include <functional>
 #include <map>
 #include <memory>
@@ -47,6 +48,11 @@ class Parameters {
   const std::string& text(std::string_view name) const { return get<std::string>(name); }
   // "reference.waypoints.times": the key of a parameter, for messages.
   std::string key(std::string_view name) const { return prefix_ + std::string(name); }
+  // The array parameter `name` as sample times: at least `at_least` of them, strictly
+  // increasing. Throws std::invalid_argument naming the key and the first offending
+  // element otherwise; `file`, the parameter of a file they are read from, if any, is
+  // named when the array is empty.
+  const std::vector<double>& times(std::string_view name, std::size_t at_least, std::string_view file = {}) const;
 
  private:
   template <class T>
@@ -59,6 +65,29 @@ class Parameters {
   std::string prefix_;
   std::map<std::string, ParameterValue, std::less<>> values_;
 };
+
+inline const std::vector<double>& Parameters::times(std::string_view name, std::size_t at_least,
+                                                    std::string_view file) const {
+  const std::vector<double>& t = numbers(name);
+  const auto text = [](double v) {
+    char buffer[32];
+    std::snprintf(buffer, sizeof buffer, "%.17g", v);
+    return std::string(buffer);
+  };
+  if (t.empty() && !file.empty() && !this->text(file).empty())
+    throw std::invalid_argument(key(file) + " = \"" + this->text(file) +
+                                "\" has not been read (the configuration layer reads it when it loads the "
+                                "configuration: config::read_table_files)");
+  if (t.size() < at_least)
+    throw std::invalid_argument(key(name) + ": " + std::to_string(t.size()) + " times: expected at least " +
+                                std::to_string(at_least) + (file.empty() ? "" : " (or " + key(file) + ")"));
+  for (std::size_t i = 1; i < t.size(); ++i)
+    if (!(t[i] > t[i - 1]))
+      throw std::invalid_argument(key(name) + "[" + std::to_string(i) + "] = " + text(t[i]) +
+                                  ": expected strictly increasing times (" + key(name) + "[" + std::to_string(i - 1) +
+                                  "] = " + text(t[i - 1]) + ")");
+  return t;
+}
 
 // A component of type C in a registry: its name (the configuration value of the slot's
 // `kind` key), a line of documentation, its parameters and how to build it. make() throws

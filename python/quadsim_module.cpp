@@ -269,14 +269,15 @@ config::InputValue input_of(py::handle value, const std::string& key) {
 // A dict of settings onto the scenario: {"section": {"key": value}}, "section.key": value,
 // and any nesting of the dotted key's parts ({"reference": {"waypoints": {"times": [...]}}}).
 // Each setting is recorded in `record` ("key = value" lines: the configuration_source).
-void apply_dict(Scenario& scenario, const py::dict& d, const std::string& prefix, Walk& walk, std::string& record) {
+void collect_dict(const py::dict& d, const std::string& prefix, Walk& walk, std::vector<config::PendingValue>& out,
+                  std::string& record) {
   walk.enter(d, prefix);
   for (auto [k, v] : d) {
     const std::string part = key_text(k);
     const std::string name = prefix.empty() ? part : prefix + "." + part;
     if (PyDict_Check(v.ptr()) && find_scenario_key(name) == nullptr) {
       if (prefix.empty()) config::check_section(part, "");
-      apply_dict(scenario, v.cast<py::dict>(), name, walk, record);
+      collect_dict(v.cast<py::dict>(), name, walk, out, record);
       continue;
     }
     if (prefix.empty() && name.find('.') == std::string::npos) {
@@ -284,11 +285,19 @@ void apply_dict(Scenario& scenario, const py::dict& d, const std::string& prefix
       throw ConfigError(fmt::format("'{}' must be a table [{}]", name, name));
     }
     const KeyPath path = config::find_key(name, "");
-    const config::InputValue value = input_of(v, name, walk);
-    config::set_value(scenario, path, value, "");
+    config::InputValue value = input_of(v, name, walk);
     record += name + " = " + config::render(value) + "\n";
+    out.push_back({path, std::move(value), ""});
   }
   walk.leave();
+}
+
+// A nested dict's values, the general before the particular as in a TOML file
+// (config::set_values).
+void apply_dict(Scenario& scenario, const py::dict& d, Walk& walk, std::string& record) {
+  std::vector<config::PendingValue> values;
+  collect_dict(d, "", walk, values, record);
+  config::set_values(scenario, values);
 }
 
 Config config_from_file(const std::filesystem::path& path) {
@@ -308,7 +317,7 @@ Config config_from_toml(const std::string& text) {
 Config config_from_dict(const py::dict& d) {
   Config c;
   Walk walk;
-  apply_dict(c.scenario, d, "", walk, c.source);
+  apply_dict(c.scenario, d, walk, c.source);
   config::read_table_files(c.scenario, {});
   validate(c.scenario);
   return c;
@@ -319,6 +328,11 @@ void config_set(Config& c, const std::string& key, py::handle value) {
   const config::InputValue v = input_of(value, key);
   Scenario changed = c.scenario;
   config::set_value(changed, path, v, "");
+  // A table's file: its samples are read now, as a file's or a dict's are when loaded.
+  if (path.key->full_name().ends_with(".table.file"))
+    config::reread_table_files(changed, path.key->full_name(), {});
+  else if (path.key->full_name().ends_with(".kind"))
+    config::read_table_files(changed, {});
   c.scenario = std::move(changed);
   c.source += (c.source.empty() || c.source.back() == '\n' ? "" : "\n") +
               fmt::format("# set {} = {}\n", key, config::render(v));
@@ -824,7 +838,7 @@ Config config_from_state(const py::tuple& state) {
   Config c;
   Walk walk;
   std::string record;
-  apply_dict(c.scenario, state[0].cast<py::dict>(), "", walk, record);
+  apply_dict(c.scenario, state[0].cast<py::dict>(), walk, record);
   c.source = state[1].cast<std::string>();
   return c;
 }

@@ -2,8 +2,8 @@
 """Prints the configuration key table of docs/configuration.md §5 from quadsim.list_keys():
 one row per key, the six disturbance channels' keys as one row with <channel>, aliases
 last. Usage: PYTHONPATH=build/python /usr/bin/python3 scripts/key_table.py > /tmp/keys.md
-(then put it in place of the table; Readme.DocumentsEveryConfigurationKey checks that
-every key has its row)."""
+(then put it in place of the table; tests/python/test_config.py checks that the table
+is this output, row for row)."""
 import sys
 
 CHANNELS = ["phi", "theta", "psi", "x", "y", "z"]

@@ -222,7 +222,9 @@ TEST(Config, RunAttributesNameEveryKey) {
   ASSERT_EQ(attrs.size(), written.size());
   for (std::size_t i = 0; i < written.size(); ++i) EXPECT_EQ(attrs[i].first, written[i]);
   for (const auto& key : config::config_keys())
-    if (key.alias) EXPECT_EQ(std::count_if(attrs.begin(), attrs.end(), [&](const auto& a) { return a.first == key.name; }), 0);
+    if (key.alias) {
+      EXPECT_EQ(std::count_if(attrs.begin(), attrs.end(), [&](const auto& a) { return a.first == key.name; }), 0);
+    }
   for (const auto& [name, value] : attrs) {
     if (name == "integrator.name") { EXPECT_EQ(std::get<std::string>(value), "cvode_bdf"); }
     if (name == "vehicle.m") { EXPECT_EQ(std::get<double>(value), 0.486); }

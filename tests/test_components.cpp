@@ -380,6 +380,36 @@ TEST(Disturbances, EveryIntegratorLocatesTheStep) {
           << "integrator " << r << ", t = " << runs[0].t[i / 12] << ", state " << i % 12;
 }
 
+// A step at a sample instant of the sampled controller (5.0 s = sample 5000 at 1 kHz) is
+// a jump too: the segment before it ends one ulp before it, so no stage of that segment
+// sees the new level, and the sample is taken at the step. Against the same step 1e-9 s
+// later (the sample first, then the step): the runs agree to what 1e-9 s of the step
+// moves (3 m/s^2 x 1e-9 s on z_dot), where a last step that saw the new level would move
+// z_dot by h / 6 x 3 m/s^2 = 5e-4 m/s (rk4, h = 1e-3 s).
+TEST(Disturbances, AStepAtASampleIsAJump) {
+  for (const char* integrator : {"rk4", "rk45", "cvode_bdf"}) {
+    const auto run = [integrator](const std::string& time) {
+      Scenario s = with({"disturbance.all.kind=none", "disturbance.z.kind=step", "disturbance.z.step.value=3.0",
+                         "disturbance.z.step.time=" + time, "scenario.t_final=6", "controller.sample_rate=1000",
+                         "integrator.rtol=1e-10", "integrator.atol=1e-12", "integrator.h=1e-3"});
+      s.integrator = integrator;
+      RunOptions o;
+      o.record_steps = true;
+      return simulate(s, o);
+    };
+    const RunResult at = run("5.0"), after = run("5.000000001");
+    ASSERT_TRUE(at.status.ok()) << integrator << ": " << at.status.text();
+    ASSERT_TRUE(after.status.ok()) << integrator << ": " << after.status.text();
+    const auto restart = std::find(at.step_t.begin(), at.step_t.end(), 5.0);
+    ASSERT_NE(restart, at.step_t.end()) << integrator;
+    EXPECT_EQ(*(restart - 1), std::nextafter(5.0, 0.0)) << integrator;
+    for (std::size_t i = 0; i < at.t.size(); ++i) {
+      EXPECT_NEAR(at.state(i, 11), after.state(i, 11), 1e-7) << integrator << ", z_dot at t = " << at.t[i];
+      EXPECT_NEAR(at.state(i, 10), after.state(i, 10), 1e-7) << integrator << ", z at t = " << at.t[i];
+    }
+  }
+}
+
 // The same seed, the same gust; another seed, another; its mean square over 2000 s is
 // rms^2 to 2 % (the cross terms of different frequencies average out as 1 / (T dw)).
 TEST(Disturbances, SumOfSinesIsRepeatableAndHasItsRms) {

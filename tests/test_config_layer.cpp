@@ -166,6 +166,55 @@ TEST(ConfigLayer, FilesWrittenBeforeTheComponentsLoadTheSame) {
   EXPECT_EQ(config::effective_config_text(s).find("disturbance_amplitude"), std::string::npos);
 }
 
+// The particular wins over the general whatever the order of a file (a TOML table's keys
+// come sorted: reference.radius after reference.helix, [scenario] after [disturbance]):
+// a key over its alias, one channel over all of them, an element over its array.
+TEST(ConfigLayer, KeysWinOverTheirAliasesInAnyOrder) {
+  Scenario s;
+  config::apply_config_text(s,
+                            "[reference]\nhelix.radius = 2.0\nradius = 3.0\n"
+                            "[disturbance]\nx.sinusoid.amplitude = 0.25\nall.sinusoid.frequency = 2.0\n"
+                            "[scenario]\ndisturbance_amplitude = 1.5\ndisturbance_frequency = 4.0\n"
+                            "[controller]\n\"c[1]\" = 7.0\nc = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]\n",
+                            "order.toml");
+  EXPECT_EQ(std::get<double>(get_key(s, "reference.helix.radius")), 2.0);
+  EXPECT_EQ(std::get<double>(get_key(s, "disturbance.x.sinusoid.amplitude")), 0.25);
+  EXPECT_EQ(std::get<double>(get_key(s, "disturbance.y.sinusoid.amplitude")), 1.5);
+  // disturbance.all.* is the newer spelling of the all-channel alias: it wins over scenario.*
+  EXPECT_EQ(std::get<double>(get_key(s, "disturbance.z.sinusoid.frequency")), 2.0);
+  EXPECT_EQ(s.controller.c, (std::array<double, 6>{1.0, 7.0, 3.0, 4.0, 5.0, 6.0}));
+}
+
+// A number stored as an array of one value (h5py writes np.array([x]) so) reads as that
+// number; an array of two is an error that names the file, the group and the key.
+TEST(ConfigLayer, AttributeArraysOfOneAreNumbers) {
+  const fs::path path = fs::temp_directory_path() / ("quadsim_attribute_one_" + std::to_string(::getpid()) + ".h5");
+  fs::remove(path);
+  {
+    ResultsFile file = ResultsFile::create(path, false);
+    file.create_group("/runs");
+    file.create_group("/runs/one");
+    file.set_attributes("/runs/one", {{"scenario.t_final", std::vector<double>{12.5}},
+                                      {"integrator.max_steps", std::vector<double>{4000.0}}});
+    file.create_group("/runs/two");
+    file.set_attributes("/runs/two", {{"scenario.t_final", std::vector<double>{12.5, 13.0}}});
+    file.commit();
+  }
+  const Hdf5Reader reader(path);
+  const Scenario one = config::scenario_from_attributes(reader, "/runs/one");
+  EXPECT_EQ(one.t_final, 12.5);
+  EXPECT_EQ(one.integrator_options.max_steps, 4000);
+  try {
+    config::scenario_from_attributes(reader, "/runs/two");
+    ADD_FAILURE() << "an array of two read as a number";
+  } catch (const ResultsFileError& e) {
+    EXPECT_NE(std::string(e.what()).find(":/runs/two: attribute scenario.t_final = [12.5, 13.0]: expected a number"),
+              std::string::npos)
+        << e.what();
+  }
+  fs::remove(path);
+}
+
 TEST(ConfigLayer, UnknownKeysNameTheNearestAtTheirLevel) {
   const auto message = [](const std::string& set) {
     try {

@@ -44,7 +44,7 @@ TEST(Validate, NamesTheKeyTheValueAndWhatWasExpected) {
   EXPECT_EQ(validation_message(s), "scenario.max_output_bytes = 0: expected an integer > 0");
   s = {};
   s.integrator = "euler";
-  EXPECT_EQ(validation_message(s), "integrator.name: not a valid value; valid values: cvode_bdf, cvode_adams, rk45, rk4");
+  EXPECT_EQ(validation_message(s), "integrator.name = \"euler\": unknown value; valid values: cvode_bdf, cvode_adams, rk45, rk4");
 }
 
 TEST(Validate, RelationsBetweenKeys) {
@@ -177,6 +177,35 @@ TEST(ScenarioKeys, EveryKeyAddressesAFieldOfItsSection) {
   }
   EXPECT_EQ(find_scenario_key("vehicle", "mass"), nullptr);
   EXPECT_EQ(scenario_sections().size(), 9u);  // ... vehicle, uncertainty, envelope, metrics
+}
+
+// set_key, for scenarios built in code: a whole number sets an integer key, anything else
+// is refused as the front ends refuse it (0.5 was once truncated to 0, and NaN undefined).
+TEST(ScenarioKeys, SetKeyTakesWholeNumbersForIntegers) {
+  Scenario s;
+  set_key(s, "integrator.max_steps", 2.0e5);
+  EXPECT_EQ(s.integrator_options.max_steps, 200000);
+  const auto message = [&s](double v) -> std::string {
+    try {
+      set_key(s, "controller.delay_samples", v);
+    } catch (const ConfigError& e) {
+      return e.what();
+    }
+    return "(accepted)";
+  };
+  EXPECT_EQ(message(0.5), "set_key: controller.delay_samples = 0.5: expected an integer");
+  EXPECT_EQ(message(NAN), "set_key: controller.delay_samples = nan: expected an integer");
+  EXPECT_EQ(message(1e30), "set_key: controller.delay_samples = 1e+30: expected an integer");
+  EXPECT_EQ(message(1.0), "(accepted)");
+  EXPECT_EQ(s.controller.delay_samples, 1);
+  // A choice names the value and the nearest valid one, as the configuration files do.
+  try {
+    set_key(s, "controller.switching", std::string("sgn"));
+    ADD_FAILURE();
+  } catch (const ConfigError& e) {
+    EXPECT_STREQ(e.what(),
+                 "controller.switching = \"sgn\": unknown value (did you mean \"sign\"?); valid values: sign, sat, tanh");
+  }
 }
 
 }  // namespace

@@ -234,6 +234,43 @@ TEST_P(EveryIntegratorSession, DeadlineEndsTheAdvance) {
   EXPECT_EQ(session->advance_to(1.0).outcome, Advance::Outcome::kReached);
 }
 
+// After a root the method has integrated to the end of the step it found the root in: a
+// boundary before that end is refused with the reason (reset there first), the end itself
+// or later goes on.
+TEST_P(EveryIntegratorSession, ABoundaryInsideTheRootsStepIsRefused) {
+  const auto method = integrator();
+  Ball ball;
+  auto session = method->start(ball, 0.0, std::vector<double>{1.0, 0.0});
+  ASSERT_EQ(session->advance_to(5.0).outcome, Advance::Outcome::kRoot);
+  const double t_root = session->t(), committed = session->committed_to();
+  ASSERT_GT(committed, t_root);  // the fall ends inside a step of every method here
+  try {
+    session->advance_to(0.5 * (t_root + committed));
+    ADD_FAILURE() << "a boundary inside the root's step was taken";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("reset() at the root first"), std::string::npos) << e.what();
+  }
+  const Advance on = session->advance_to(committed + 1e-3);
+  EXPECT_NE(on.outcome, Advance::Outcome::kFailed);
+  EXPECT_LE(on.t, committed + 1e-3);
+}
+
+// rk4 advanced to boundaries off its grid without a reset: a shorter step ends at each,
+// and the grid t0 + k h goes on, so that no step is longer than h (docs/model.md §8.3).
+TEST(SessionRk4, BoundariesOffTheGridKeepIt) {
+  IntegratorOptions o;
+  o.h = 0.1;
+  const auto method = make_integrator("rk4", o);
+  Forced system;
+  auto session = method->start(system, 0.0, std::vector<double>{1.0, 0.0});
+  StepLog log;
+  session->set_observer(&log);
+  for (const double b : {0.55, 0.57, 1.0}) ASSERT_EQ(session->advance_to(b).outcome, Advance::Outcome::kReached);
+  const std::vector<double> expected = {0.1, 0.2, 0.3, 0.4, 0.5, 0.55, 0.57, 0.6, 0.7, 0.8, 0.9, 1.0};
+  ASSERT_EQ(log.t.size(), expected.size());
+  for (std::size_t i = 0; i < expected.size(); ++i) EXPECT_NEAR(log.t[i], expected[i], 1e-12) << i;
+}
+
 TEST_P(EveryIntegratorSession, BadArgumentsAreNamed) {
   const auto method = integrator();
   Forced system;

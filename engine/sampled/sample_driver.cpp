@@ -43,7 +43,7 @@ double SamplingHooks::instant(long k) const {
   return t_end_ - t_k <= snap_ ? t_end_ : t_k;
 }
 
-RunStatus SamplingHooks::sample(double t_k, std::vector<double>& x) {
+void SamplingHooks::sample(double t_k, std::vector<double>& x) {
   if (k_ > 0)
     for (const std::size_t i : discrete_) x[i] = next_[i];
   system_.sample(t_k, x, computed_, next_);
@@ -55,7 +55,6 @@ RunStatus SamplingHooks::sample(double t_k, std::vector<double>& x) {
   std::copy(acting.begin(), acting.end(), held_.begin());
   std::copy(computed_.begin(), computed_.end(), previous_.begin());
   ++k_;
-  return RunStatus::success(t_k);
 }
 
 std::optional<RunStatus> SamplingHooks::on_start(double t0, std::vector<double>& x) {

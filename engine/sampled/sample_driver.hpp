@@ -55,7 +55,7 @@ class SamplingHooks final : public LoopHooks {
 
  private:
   double instant(long k) const;
-  RunStatus sample(double t_k, std::vector<double>& x);
+  void sample(double t_k, std::vector<double>& x);
 
   const SampledSystem& system_;
   SampledOptions options_;

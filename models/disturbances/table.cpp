@@ -37,20 +37,11 @@ DisturbanceInfo table_disturbance_info() {
       {"values", "d at each time (m/s^2 on x, y, z; rad/s^2 on phi, theta, psi)", none},
   };
   info.make = [](const Parameters& p) {
-    const std::vector<double>& t = p.numbers("t");
+    const std::vector<double>& t = p.times("t", 1, "file");
     const std::vector<double>& v = p.numbers("values");
-    if (t.empty() && !p.text("file").empty())
-      throw std::invalid_argument(p.key("file") + " = \"" + p.text("file") +
-                                  "\" has not been read (the configuration layer reads it when it loads the "
-                                  "configuration: config::read_table_files)");
-    if (t.empty()) throw std::invalid_argument(p.key("t") + ": expected at least one sample (or " + p.key("file") + ")");
     if (v.size() != t.size())
       throw std::invalid_argument(p.key("values") + ": " + std::to_string(v.size()) + " values for " +
                                   std::to_string(t.size()) + " times (" + p.key("t") + ")");
-    for (std::size_t i = 1; i < t.size(); ++i)
-      if (!(t[i] > t[i - 1]))
-        throw std::invalid_argument(p.key("t") + "[" + std::to_string(i) + "] = " + std::to_string(t[i]) +
-                                    ": expected strictly increasing times");
     auto d = std::make_shared<TableDisturbance>();
     d->t = t;
     d->v = v;

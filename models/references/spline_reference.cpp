@@ -1,6 +1,5 @@
 #include "models/references/spline_reference.hpp"
 
-#include <cstdio>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -26,24 +25,9 @@ ReferenceSample SplineReference::sample(double t) const {
   return r;
 }
 
-namespace {
-
-std::string number(double v) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof buffer, "%.17g", v);
-  return buffer;
-}
-
-}  // namespace
-
 std::shared_ptr<const Reference> make_spline_reference(const Parameters& p, std::string_view times, int k,
-                                                       InterpolatingSpline::Ends ends) {
-  const std::vector<double>& t = p.numbers(times);
-  for (std::size_t i = 1; i < t.size(); ++i)
-    if (!(t[i] > t[i - 1]))
-      throw std::invalid_argument(p.key(times) + "[" + std::to_string(i) + "] = " + number(t[i]) +
-                                  ": expected strictly increasing times (" + p.key(times) + "[" +
-                                  std::to_string(i - 1) + "] = " + number(t[i - 1]) + ")");
+                                                       InterpolatingSpline::Ends ends, std::string_view file) {
+  const std::vector<double>& t = p.times(times, 2, file);
   std::vector<double> yaw = p.numbers("yaw");
   if (yaw.empty()) yaw.assign(t.size(), 0.0);
   for (const char* name : {"x", "y", "z", "yaw"}) {

@@ -21,11 +21,12 @@ class SplineReference final : public Reference {
   InterpolatingSpline x_, y_, z_, yaw_;
 };
 
-// The spline reference of a component's parameters: the times (parameter `times`), and x,
-// y, z and yaw (none: 0 throughout) with one value per time, through splines of degree
-// 2k - 1 with the given ends. Throws std::invalid_argument naming the key for times that
-// do not increase and arrays of another length.
+// The spline reference of a component's parameters: the times (parameter `times`, at
+// least two), and x, y, z and yaw (none: 0 throughout) with one value per time, through
+// splines of degree 2k - 1 with the given ends. Throws std::invalid_argument naming the
+// key for too few times, times that do not increase, arrays of another length, and a
+// table file (parameter `file`, if given) that was not read.
 std::shared_ptr<const Reference> make_spline_reference(const Parameters& p, std::string_view times, int k,
-                                                       InterpolatingSpline::Ends ends);
+                                                       InterpolatingSpline::Ends ends, std::string_view file = {});
 
 }  // namespace quadsim

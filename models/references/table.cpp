@@ -30,7 +30,7 @@ ReferenceInfo table_reference_info() {
   };
   info.make = [](const Parameters& p) {
     constexpr int kQuintic = 3;  // minimise the 3rd derivative: degree 5, C^4
-    return make_spline_reference(p, "t", kQuintic, InterpolatingSpline::Ends::kNatural);
+    return make_spline_reference(p, "t", kQuintic, InterpolatingSpline::Ends::kNatural, "file");
   };
   return info;
 }

@@ -3,7 +3,10 @@ input class raises ConfigError (a ValueError) whose message is the simulate bina
 for the same input, without the location prefix (file:line or --set k=v) where the
 Python input has no location."""
 import math
+import os
 import pickle
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -194,7 +197,17 @@ def _kind_key(name):
     return None, None
 
 
-def test_every_key_round_trips_through_python_objects():
+def _table_file(folder, key_name):
+    """A CSV file for a table's file key (Config.set reads it)."""
+    path = folder / (key_name.replace(".", "_") + ".csv")
+    if key_name.startswith("reference."):
+        path.write_text("t,x,y,z\n0,0,0,0\n1,1,0,1\n2,2,0,1\n")
+    else:
+        path.write_text("t,d\n0,0\n1,0.5\n")
+    return str(path)
+
+
+def test_every_key_round_trips_through_python_objects(tmp_path):
     checked = 0
     for key in quadsim.list_keys():
         if key.alias:
@@ -204,7 +217,8 @@ def test_every_key_round_trips_through_python_objects():
         if kind_key:
             c.set(kind_key, kind)
         try:
-            value = _other_value(key, c.get(key.name))
+            value = _table_file(tmp_path, key.name) if key.name.endswith(".table.file") else \
+                _other_value(key, c.get(key.name))
             c.set(key.name, value)
         except quadsim.ConfigError:
             value = _other_value(key, c.get(key.name)) if key.type != "float" else c.get(key.name) + 0.1
@@ -254,6 +268,45 @@ x.sum_of_sines.seed = 7
     assert from_dict.to_dict()["reference"]["waypoints"]["x"] == [0.0, 0.0, 2.0, 2.0]
 
 
+def test_a_key_wins_over_its_alias_in_any_order():
+    # The dict's order is the user's: the particular wins all the same, as in a file.
+    cfg = quadsim.Config({"disturbance": {"x": {"sinusoid": {"amplitude": 0.25}}},
+                          "reference": {"helix": {"radius": 2.0}, "radius": 3.0},
+                          "scenario": {"disturbance_amplitude": 1.5}})
+    assert cfg["disturbance.x.sinusoid.amplitude"] == 0.25
+    assert cfg["disturbance.y.sinusoid.amplitude"] == 1.5
+    assert cfg["reference.helix.radius"] == 2.0
+
+
+def test_set_of_a_table_file_reads_it(tmp_path):
+    first, second = tmp_path / "first.csv", tmp_path / "second.csv"
+    first.write_text("t,x,y,z\n0,0,0,0\n1,1,0,1\n2,2,0,1\n")
+    second.write_text("t,x,y,z,yaw\n0,0,0,0,0\n2,0,1,1,0.5\n4,0,2,1,1\n")
+    cfg = quadsim.Config()
+    cfg.set("reference.kind", "table")  # no samples yet: only validate() asks for them
+    cfg.set("reference.table.file", str(first))
+    assert cfg["reference.table.t"] == [0.0, 1.0, 2.0]
+    assert cfg["reference.table.x"] == [0.0, 1.0, 2.0]
+    # Another file replaces the samples of the one before it.
+    cfg.set("reference.table.file", str(second))
+    assert cfg["reference.table.t"] == [0.0, 2.0, 4.0]
+    assert cfg["reference.table.yaw"] == [0.0, 0.5, 1.0]
+    assert cfg == quadsim.Config(str(_toml(tmp_path, f'[reference]\nkind = "table"\ntable.file = "{second}"\n')))
+    with pytest.raises(quadsim.ConfigError, match="reference.table.file"):
+        cfg.set("reference.table.file", str(tmp_path / "missing.csv"))
+    # A disturbance table on one channel, through Config.set too.
+    (tmp_path / "gust.csv").write_text("t,x\n0,0\n1,0.5\n2,0\n")
+    cfg.set("disturbance.x.kind", "table")
+    cfg.set("disturbance.x.table.file", str(tmp_path / "gust.csv"))
+    assert cfg["disturbance.x.table.values"] == [0.0, 0.5, 0.0]
+
+
+def _toml(folder, text):
+    path = folder / "c.toml"
+    path.write_text(text)
+    return path
+
+
 def test_cyclic_and_deep_values_are_refused_not_crashed():
     cyclic = []
     cyclic.append(cyclic)
@@ -268,3 +321,16 @@ def test_cyclic_and_deep_values_are_refused_not_crashed():
         deep = [deep]
     with pytest.raises(quadsim.ConfigError, match="nested more than"):
         quadsim.Config().set("controller.c", deep)
+
+
+def test_the_key_table_of_the_docs_is_the_key_table():
+    # docs/configuration.md §5 is scripts/key_table.py's output, row for row: a key's type,
+    # default or meaning changed in the code and not in the table fails here.
+    made = subprocess.run([sys.executable, str(SOURCE_DIR / "scripts/key_table.py")], check=True,
+                          capture_output=True, text=True, env={**os.environ, "PYTHONPATH": os.path.dirname(quadsim.__file__)}).stdout
+    doc = (SOURCE_DIR / "docs/configuration.md").read_text()
+    start = doc.index("| key | type | default | meaning |")
+    end = doc.find("\n\n", start)
+    table = doc[start:] if end < 0 else doc[start:end]
+    assert table.rstrip("\n").splitlines() == made.rstrip("\n").splitlines(), \
+        "docs/configuration.md: the key table differs from scripts/key_table.py's (regenerate it)"
