@@ -70,6 +70,7 @@ class Recorder {
       last_probe_.x.assign(x.begin(), x.end());
       std::copy(d.S.begin(), d.S.end(), last_probe_.S.begin());
     }
+    note_peaks(x, d.reference);
     rows_.t.push_back(t);
     rows_.state.push_row(x.first(12));
     rows_.aux_state.push_row(x.subspan(12));
@@ -107,6 +108,7 @@ class Recorder {
     rows_.status = status;
     rows_.stats = stats;
     rows_.samples = samples;
+    rows_.peaks = peaks_;
     if (options_.sink == nullptr) return std::move(rows_);
     flush();
     // The run's last sample too, so that a run that ended before (or after) the window
@@ -116,6 +118,7 @@ class Recorder {
     kept_.status = status;
     kept_.stats = stats;
     kept_.samples = samples;
+    kept_.peaks = peaks_;
     return std::move(kept_);
   }
 
@@ -173,6 +176,11 @@ class Recorder {
   }
 
   bool kept(double t) const { return t >= options_.keep_from && t <= options_.keep_to; }
+
+  // RunResult::peaks over every output sample, before a sink takes the rows away.
+  void note_peaks(std::span<const double> x, std::span<const double> reference) {
+    quadsim::note_peaks(peaks_, x, reference);
+  }
 
   // Row i of from's output-grid tables, appended to to's.
   static void append_row(RunResult& to, const RunResult& from, std::size_t i) {
@@ -237,6 +245,7 @@ class Recorder {
   RunResult rows_;  // the rows not yet handed on (all of them without a sink)
   RunResult kept_;  // with a sink: the rows in [keep_from, keep_to]
   RunResult last_row_;  // with a sink: the last output row handed on
+  RunResult::Peaks peaks_;
   bool grid_cut_ = false, steps_cut_ = false;  // a non-finite row ended their records
   double last_t_ = 0.0, last_step_t_ = 0.0;    // of the last row recorded
   RunStatus non_finite_ = RunStatus::success(0.0);
@@ -252,6 +261,20 @@ SwitchValues to_values(std::span<const double> sw) {
 }
 
 }  // namespace
+
+void note_peaks(RunResult::Peaks& p, std::span<const double> x, std::span<const double> reference) {
+  using namespace plant_index;
+  const double ex = reference[3] - x[kX], ey = reference[4] - x[kY], ez = reference[5] - x[kZ];
+  const double error = std::sqrt(ex * ex + ey * ey + ez * ez), tilt = tilt_deg(x);
+  p.position_error = std::isnan(p.position_error) ? error : std::max(p.position_error, error);
+  p.tilt_deg = std::isnan(p.tilt_deg) ? tilt : std::max(p.tilt_deg, tilt);
+}
+
+RunResult::Peaks peaks_over(const RunResult& run) {
+  RunResult::Peaks p;
+  for (std::size_t i = 0; i < run.t.size(); ++i) note_peaks(p, run.state.row(i), run.reference.row(i));
+  return p;
+}
 
 std::vector<double> output_grid(double t_final, double output_dt) {
   if (!(t_final > 0.0) || !(output_dt > 0.0) || !std::isfinite(t_final) || !std::isfinite(output_dt))

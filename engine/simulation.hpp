@@ -3,6 +3,7 @@
 // the datasets of docs/results_format.md §2.
 
 #include <atomic>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -45,6 +46,14 @@ struct RunResult {
   Table step_surface_rate;  // dS_j/dt at every accepted step (the sliding accuracy of S_dot)
   // Sampled-data control (docs/model.md §15): the controller samples taken; 0 otherwise.
   long samples = 0;
+  // Over every output sample of the run, also those a sink took away (the whole-run
+  // metrics, analysis/metric_registry.hpp): the largest 3-D position error |p_d - p|
+  // (m) and the largest tilt of the body z axis from the vertical (deg); NaN without
+  // samples.
+  struct Peaks {
+    double position_error = std::numeric_limits<double>::quiet_NaN();
+    double tilt_deg = std::numeric_limits<double>::quiet_NaN();
+  } peaks;
 
   RunStatus status;  // ok, or why the run ended early (the samples reached are kept)
   IntegratorStats stats;
@@ -53,6 +62,11 @@ struct RunResult {
   // What the user should know about a run whose status is ok (one line each).
   std::vector<std::string> warnings;
 };
+
+// RunResult::peaks with one more output sample (x: its state, reference: its reference
+// row), and over every output row of a recorded run (a run read back from a file).
+void note_peaks(RunResult::Peaks& peaks, std::span<const double> x, std::span<const double> reference);
+RunResult::Peaks peaks_over(const RunResult& run);
 
 // Receives a run's records in chunks while it runs (streamed results: the memory a run
 // needs does not grow with its horizon; io::RunStreamWriter writes them to a file).

@@ -16,25 +16,18 @@ namespace quadsim::ensemble {
 
 namespace {
 
-// metrics.<name> with its values, or NaN and metrics.<name>.reason.
-void add_metric(Attributes& attrs, const std::string& name, std::optional<std::vector<double>> values,
-                std::size_t size, const std::string& reason) {
-  const std::string key = "metrics." + name;
-  if (values) {
-    if (size == 1)
-      attrs.emplace_back(key, values->front());
-    else
-      attrs.emplace_back(key, std::move(*values));
-    return;
+// metrics.<column> for each of the metric's columns, or NaN and metrics.<column>.reason.
+void add_metric(Attributes& attrs, const MetricInfo& info, const MetricValue& value) {
+  for (std::size_t c = 0; c < info.columns.size(); ++c) {
+    const std::string key = "metrics." + info.columns[c].name;
+    if (!value.values.empty()) {
+      attrs.emplace_back(key, value.values[c]);
+      continue;
+    }
+    attrs.emplace_back(key, std::numeric_limits<double>::quiet_NaN());
+    attrs.emplace_back(key + ".reason", value.reason);
   }
-  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-  if (size == 1)
-    attrs.emplace_back(key, kNaN);
-  else
-    attrs.emplace_back(key, std::vector<double>(size, kNaN));
-  attrs.emplace_back(key + ".reason", reason);
 }
-
 
 }  // namespace
 
@@ -60,9 +53,7 @@ Attributes run_attributes(const Scenario& scenario, const RunResult& run) {
 
   // metrics.window, the window the metrics are taken on, is among the configuration's
   // keys; the metrics are the registry's (analysis/metric_registry.hpp).
-  for (const ComputedMetric& m : compute_metrics(scenario, run))
-    add_metric(attrs, m.info->name, m.value.values.empty() ? std::nullopt : std::optional(m.value.values),
-               m.info->size, m.value.reason);
+  for (const ComputedMetric& m : compute_metrics(scenario, run)) add_metric(attrs, *m.info, m.value);
 
   if (run.fixed_step) {
     attrs.emplace_back("fixed_step.stable_h", run.fixed_step->stable_h);

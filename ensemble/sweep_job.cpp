@@ -4,7 +4,6 @@
 
 #include <chrono>
 #include <cmath>
-#include <limits>
 
 #include "analysis/run_summary.hpp"
 #include "engine/sweep/random.hpp"
@@ -49,6 +48,7 @@ SweepJob make_sweep_job(config::SweepConfig config) {
     if (f.name == "status_code") s.push_back({"status", Type::kString, "", "\"ok\" or the failure message"});
   }
   s.push_back({"wall_time_s", Type::kFloat, "s", "wall-clock time of the whole run: set-up, integration, summary"});
+  job.layout = SummaryLayout(s);
 
   job.axes_text = describe_axes(spec);
   std::string names;
@@ -62,38 +62,35 @@ SummaryRow compute_row(const SweepJob& job, long index) {
   const auto start = std::chrono::steady_clock::now();
   const SweepSpec& spec = job.config.spec;
   SweepRun run = expand(spec, index);
-  std::vector<double> fields;
-  std::string status;
+  SummaryLayout::Row row = job.layout.row();
   try {
     const RunResult result = simulate(run.scenario);
-    fields = summarize_run(run.scenario, result);
-    status = result.status.text();
+    for (auto& [name, value] : summarize_run(run.scenario, result)) row.set(name, value);
+    row.set("status", result.status.text());
   } catch (const std::exception& e) {
-    fields.assign(run_summary_fields().size(), std::numeric_limits<double>::quiet_NaN());
-    fields[0] = static_cast<double>(static_cast<int>(RunStatus::Code::kSolverFailure));
-    status = std::string("SOLVER_FAILURE: exception: ") + e.what();
+    for (auto& [name, value] : summarize_exception()) row.set(name, value);
+    row.set("status", std::string("SOLVER_FAILURE: exception: ") + e.what());
   }
-
-  SummaryRow row;
-  row.numbers = {static_cast<double>(index), static_cast<double>(run.cell), static_cast<double>(run.sample)};
+  row.set("index", static_cast<double>(index));
+  row.set("cell", static_cast<double>(run.cell));
+  row.set("sample", static_cast<double>(run.sample));
   for (std::size_t a = 0; a < spec.grid.size(); ++a) {
     const GridAxis& axis = spec.grid[a];
     const auto level = static_cast<std::size_t>(run.levels[a]);
+    const std::string& column = axis.variant ? std::string("variant") : axis.name;
     if (is_string_axis(axis)) {
       std::string label = axis.labels[level];
       if (!axis.variant && label.size() >= 2 && label.front() == '"') label = label.substr(1, label.size() - 2);
-      row.text.push_back(label);
+      row.set(column, std::move(label));
     } else if (axis.levels.front().front().path.is_numeric_scalar()) {
-      row.numbers.push_back(axis.levels[level].front().value.number);
+      row.set(column, axis.levels[level].front().value.number);
     } else {
-      row.numbers.push_back(static_cast<double>(level));
+      row.set(column, static_cast<double>(level));
     }
   }
-  row.numbers.insert(row.numbers.end(), run.draws.begin(), run.draws.end());
-  row.numbers.insert(row.numbers.end(), fields.begin(), fields.end());
-  row.text.push_back(status);
-  row.numbers.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-  return row;
+  for (std::size_t r = 0; r < spec.random.size(); ++r) row.set(spec.random[r].path.name(), run.draws[r]);
+  row.set("wall_time_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  return row.take();
 }
 
 RunResult simulate_run(const SweepJob& job, long index, Scenario* scenario) {
@@ -102,14 +99,7 @@ RunResult simulate_run(const SweepJob& job, long index, Scenario* scenario) {
   return simulate(run.scenario);
 }
 
-std::size_t number_slot(const SweepJob& job, const std::string& column) {
-  std::size_t slot = 0;
-  for (const auto& c : job.schema) {
-    if (c.name == column) return slot;
-    if (c.type != SummaryColumn::Type::kString) ++slot;
-  }
-  throw std::invalid_argument("no numeric column " + column);
-}
+std::size_t number_slot(const SweepJob& job, const std::string& column) { return job.layout.number_slot(column); }
 
 Attributes sweep_file_attributes(const SweepJob& job, bool complete) {
   const SweepSpec& spec = job.config.spec;

@@ -15,6 +15,7 @@ namespace quadsim::ensemble {
 struct SweepJob {
   config::SweepConfig config;
   SummarySchema schema;
+  SummaryLayout layout;     // of schema: rows are filled by column name
   std::string axes_text;    // describe_axes(spec)
   std::string fingerprint;  // identifies the rows this specification produces (for --resume)
 };
@@ -29,7 +30,7 @@ SummaryRow compute_row(const SweepJob& job, long index);
 // The same run's full result, for the runs whose trajectories are kept.
 RunResult simulate_run(const SweepJob& job, long index, Scenario* scenario = nullptr);
 
-// Positions in SummaryRow::numbers of some columns.
+// The position in SummaryRow::numbers of a numeric column.
 std::size_t number_slot(const SweepJob& job, const std::string& column);
 
 // Root attributes of the sweep's files; `sweep.state` is "running" in the partial file,

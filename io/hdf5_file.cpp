@@ -715,8 +715,11 @@ struct Hdf5Reader::Impl {
 Hdf5Reader::Hdf5Reader(const fs::path& file) : impl_(std::make_unique<Impl>()) {
   silence_hdf5_errors();
   impl_->path = file;
-  impl_->file =
-      FileHandle(check_id(H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "H5Fopen", location(file, "/")));
+  // A sweep's partial file still marked as written in SWMR mode (its writer running, or
+  // killed) opens only for SWMR reading; any other file opens normally.
+  hid_t id = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (id < 0) id = H5Fopen(file.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, H5P_DEFAULT);
+  impl_->file = FileHandle(check_id(id, "H5Fopen", location(file, "/")));
 }
 Hdf5Reader::Hdf5Reader(Hdf5Reader&& other) noexcept = default;
 Hdf5Reader& Hdf5Reader::operator=(Hdf5Reader&& other) noexcept = default;

@@ -217,6 +217,7 @@ RunResult read_run(const std::filesystem::path& path, const std::string& run_nam
       begin = end + 1;
     }
   }
+  run.peaks = peaks_over(run);  // the recorded output samples: every one of the run
   return run;
 }
 

@@ -59,7 +59,8 @@ Attributes run_group_attributes(const RunResult& run, const Attributes& run_attr
 Attributes table_attributes(const Table& table, const std::string& where);
 
 // The run as written: every Table with its columns and units, events, accepted-step
-// recordings when present, status and statistics.
+// recordings when present, status and statistics; its peaks (RunResult::peaks) over the
+// recorded output samples.
 RunResult read_run(const std::filesystem::path& file, const std::string& run_name);
 
 // The IntegratorStats counters under their attribute names (docs/results_format.md §4).

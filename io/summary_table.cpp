@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <cstring>
+#include <limits>
+#include <stdexcept>
 #include <numeric>
 #include <system_error>
 #include <utility>
@@ -374,6 +376,38 @@ bool SummaryTableReader::is_string_column(const std::string& column) const {
   return H5Tget_class(type.get()) == H5T_STRING;
 }
 
+SummarySchema SummaryTableReader::schema() const {
+  quiet();
+  SummarySchema out;
+  for (const std::string& name : column_names()) {
+    const std::string w = impl_->where("/sweep/" + name);
+    const DatasetHandle ds = impl_->open(name);
+    const TypeHandle type(check_id(H5Dget_type(ds.get()), "H5Dget_type", w));
+    SummaryColumn c;
+    c.name = name;
+    const H5T_class_t cls = H5Tget_class(type.get());
+    c.type = cls == H5T_STRING ? SummaryColumn::Type::kString
+             : cls == H5T_INTEGER ? SummaryColumn::Type::kInteger
+                                  : SummaryColumn::Type::kFloat;
+    const auto text = [&](const char* attribute) -> std::string {
+      if (H5Aexists(ds.get(), attribute) <= 0) return {};
+      const std::string aw = w + " @" + attribute;
+      const AttributeHandle attr(check_id(H5Aopen(ds.get(), attribute, H5P_DEFAULT), "H5Aopen", aw));
+      const TypeHandle t(check_id(H5Aget_type(attr.get()), "H5Aget_type", aw));
+      if (H5Tget_class(t.get()) != H5T_STRING || H5Tis_variable_str(t.get()) <= 0) return {};
+      char* p = nullptr;
+      QUADSIM_H5_CHECK(H5Aread(attr.get(), t.get(), &p), aw);
+      std::string v = p ? p : "";
+      H5free_memory(p);
+      return v;
+    };
+    c.unit = text("units");
+    c.doc = text("doc");
+    out.push_back(std::move(c));
+  }
+  return out;
+}
+
 std::vector<std::string> SummaryTableReader::strings(const std::string& column) const {
   quiet();
   const std::string w = impl_->where("/sweep/" + column);
@@ -469,5 +503,44 @@ std::size_t write_summary_table(ResultsFile& file, const SummarySchema& schema, 
 }
 
 #undef QUADSIM_H5_CHECK
+
+SummaryLayout::SummaryLayout(const SummarySchema& schema) {
+  for (const SummaryColumn& c : schema) {
+    const bool text = c.type == SummaryColumn::Type::kString;
+    slots_.push_back({c.name, {text, text ? texts_++ : numbers_++}});
+  }
+  std::sort(slots_.begin(), slots_.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (std::size_t i = 1; i < slots_.size(); ++i)
+    if (slots_[i].first == slots_[i - 1].first)
+      throw std::logic_error("summary schema: column " + slots_[i].first + " twice");
+}
+
+const SummaryLayout::Slot& SummaryLayout::slot(const std::string& column) const {
+  const auto it = std::lower_bound(slots_.begin(), slots_.end(), column,
+                                   [](const auto& s, const std::string& name) { return s.first < name; });
+  if (it == slots_.end() || it->first != column) throw std::logic_error("summary row: no column " + column);
+  return it->second;
+}
+
+std::size_t SummaryLayout::number_slot(const std::string& column) const {
+  const Slot& s = slot(column);
+  if (s.text) throw std::logic_error("summary row: " + column + " is a string column");
+  return s.index;
+}
+
+SummaryLayout::Row::Row(const SummaryLayout& layout) : layout_(&layout) {
+  row_.numbers.assign(layout.numbers_, std::numeric_limits<double>::quiet_NaN());
+  row_.text.assign(layout.texts_, std::string());
+}
+
+void SummaryLayout::Row::set(const std::string& column, double value) {
+  row_.numbers[layout_->number_slot(column)] = value;
+}
+
+void SummaryLayout::Row::set(const std::string& column, std::string value) {
+  const Slot& s = layout_->slot(column);
+  if (!s.text) throw std::logic_error("summary row: " + column + " is a numeric column");
+  row_.text[s.index] = std::move(value);
+}
 
 }  // namespace quadsim

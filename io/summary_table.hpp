@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "io/hdf5_file.hpp"
@@ -38,6 +39,42 @@ using SummarySchema = std::vector<SummaryColumn>;
 struct SummaryRow {
   std::vector<double> numbers;
   std::vector<std::string> text;
+};
+
+// Where each column of a schema goes in a SummaryRow, so that rows are filled by column
+// name in any order (no counting of positions): a column not set is NaN (a number) or
+// empty (a string).
+class SummaryLayout {
+ public:
+  SummaryLayout() = default;
+  explicit SummaryLayout(const SummarySchema& schema);
+  class Row {
+   public:
+    // Throw std::logic_error for a column the schema does not have, or of the other kind.
+    void set(const std::string& column, double value);
+    void set(const std::string& column, std::string value);
+    SummaryRow take() { return std::move(row_); }
+
+   private:
+    friend class SummaryLayout;
+    explicit Row(const SummaryLayout& layout);
+    const SummaryLayout* layout_;
+    SummaryRow row_;
+  };
+  Row row() const { return Row(*this); }
+  // The slot of a numeric column among SummaryRow::numbers; std::logic_error otherwise.
+  std::size_t number_slot(const std::string& column) const;
+  // A column's place: among the strings (text) or the numbers of a row.
+  struct Slot {
+    bool text;
+    std::size_t index;
+  };
+  Slot slot_of(const std::string& column) const { return slot(column); }
+
+ private:
+  const Slot& slot(const std::string& column) const;
+  std::vector<std::pair<std::string, Slot>> slots_;  // sorted by name
+  std::size_t numbers_ = 0, texts_ = 0;
 };
 
 // Strings of a partial file are fixed-length (SWMR cannot append variable-length
@@ -94,6 +131,9 @@ class SummaryTableReader {
   std::vector<double> numbers(const std::string& column) const;
   std::vector<std::string> strings(const std::string& column) const;
   bool is_string_column(const std::string& column) const;
+  // The columns as written: name, type (from the dataset's type), units and doc (from its
+  // attributes; empty where absent).
+  SummarySchema schema() const;
 
   bool has_file_attribute(const std::string& name) const;
   std::string string_file_attribute(const std::string& name) const;

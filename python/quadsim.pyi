@@ -131,7 +131,9 @@ class Run:
     @property
     def stats(self) -> dict[str, Union[int, float]]: ...
     @property
-    def metrics(self) -> dict[str, Union[float, FloatArray]]: ...
+    def metrics(self) -> dict[str, float]: ...
+    @property
+    def metric_reasons(self) -> dict[str, str]: ...
     @property
     def config(self) -> Config: ...
     @property
@@ -143,8 +145,14 @@ class Run:
 def simulate(config: Config, record_steps: bool = False) -> Run:
     """Runs one scenario; the GIL is released while integrating."""
 
-def load(path: PathLike) -> dict[str, Run]:
-    """The runs of a results file, by name."""
+def load(path: PathLike) -> Union[dict[str, Run], "pandas.DataFrame"]:
+    """The runs of a results file, by name; a sweep file's summary table (read_sweep)."""
+
+def read_runs(path: PathLike) -> dict[str, Run]:
+    """The runs under /runs of any results file (a sweep's kept trajectories too), by name."""
+
+def read_sweep(path: PathLike) -> "pandas.DataFrame":
+    """A sweep file's summary table: str columns, units and docs in attrs, the sweep.* attributes."""
 
 def save(path: PathLike, runs: Union[Mapping[str, Run], Iterable[Run]], overwrite: bool = False) -> None:
     """Writes several runs into one file."""

@@ -504,11 +504,20 @@ py::object attribute_value(const AttributeValue& v) {
   return py::array_t<double>(static_cast<py::ssize_t>(a.size()), a.data());
 }
 
-py::dict metrics_of(const RunPtr& run) {
-  static const std::string prefix = "metrics.";
+// The run's metrics.<column> attributes as {column: value}: the registry's column names,
+// the same as a sweep's summary columns (analysis/metric_registry.hpp); reasons: the
+// metrics.<column>.reason attributes of the NaN ones. The metrics window is
+// run.config["metrics.window"], the configuration key.
+py::dict metrics_of(const RunPtr& run, bool reasons) {
+  static const std::string prefix = "metrics.", reason = ".reason";
   py::dict out;
-  for (const auto& [name, value] : run->attributes)
-    if (name.rfind(prefix, 0) == 0) out[py::str(name.substr(prefix.size()))] = attribute_value(value);
+  for (const auto& [name, value] : run->attributes) {
+    if (name.rfind(prefix, 0) != 0 || name == "metrics.window") continue;
+    const bool is_reason = name.size() > reason.size() && name.ends_with(reason);
+    if (is_reason != reasons) continue;
+    const std::string column = name.substr(prefix.size(), name.size() - prefix.size() - (is_reason ? reason.size() : 0));
+    out[py::str(column)] = attribute_value(value);
+  }
   return out;
 }
 
@@ -609,8 +618,11 @@ py::dict load_runs(const std::filesystem::path& path) {
   const Hdf5Reader file(path);
   if (!file.exists("/runs"))
     throw ResultsFileError(fmt::format("{}: no /runs group (not a file of simulate, paper_reproduction, "
-                                       "integrator_study or quadsim.save)",
-                                       path.string()));
+                                       "integrator_study or quadsim.save{})",
+                                       path.string(),
+                                       file.exists("/sweep") ? "; a sweep file keeps runs only with "
+                                                               "sweep.save_trajectories, its table: quadsim.read_sweep"
+                                                             : ""));
   const std::string source =
       file.has_attribute("/", "configuration_source") ? file.string_attribute("/", "configuration_source") : "";
   py::dict out;
@@ -722,15 +734,15 @@ py::object column_array(const SummaryColumn& column, const std::vector<double>& 
 }
 
 // The summary table as a DataFrame: the columns of docs/results_format.md §7.1 in order,
-// one row per run by index; units and docs of the columns and the sweep's sizes and
-// axes in DataFrame.attrs. get(c, numbers, text) fills schema column c.
+// one row per run by index; units and docs of the columns and `attrs` (the sweep's sizes
+// and axes) in DataFrame.attrs. get(c, numbers, text) fills schema column c.
 template <class Get>
-py::object summary_frame(const ensemble::SweepJob& job, Get get) {
+py::object summary_frame(const SummarySchema& schema, const py::dict& sweep_attrs, Get get) {
   py::dict columns, units, docs;
   std::vector<double> numbers;
   std::vector<std::string> text;
-  for (std::size_t c = 0; c < job.schema.size(); ++c) {
-    const SummaryColumn& column = job.schema[c];
+  for (std::size_t c = 0; c < schema.size(); ++c) {
+    const SummaryColumn& column = schema[c];
     numbers.clear();
     text.clear();
     get(c, numbers, text);
@@ -740,16 +752,42 @@ py::object summary_frame(const ensemble::SweepJob& job, Get get) {
   }
   py::object frame = py::module_::import("pandas").attr("DataFrame")(columns);
   py::dict attrs = frame.attr("attrs");
-  const SweepSpec& spec = job.config.spec;
   attrs["units"] = units;
   attrs["doc"] = docs;
+  for (auto [k, v] : sweep_attrs) attrs[k] = v;
+  return frame;
+}
+
+py::dict job_attrs(const ensemble::SweepJob& job) {
+  const SweepSpec& spec = job.config.spec;
+  py::dict attrs;
   attrs["sweep.axes"] = job.axes_text;
   attrs["sweep.fingerprint"] = job.fingerprint;
   attrs["sweep.runs"] = spec.runs();
   attrs["sweep.cells"] = spec.cells();
   attrs["sweep.samples"] = spec.samples;
   attrs["sweep.seed"] = spec.seed;
-  return frame;
+  return attrs;
+}
+
+// A sweep file's table (final, or partial while its sweep runs or after it was killed):
+// its complete rows, the columns' types, units and docs as written, and the file's sweep.*
+// attributes.
+py::object read_sweep(const std::filesystem::path& path) {
+  if (!std::filesystem::exists(path)) raise(PyExc_FileNotFoundError, path.string() + ": no such file");
+  const SummaryTableReader table(path);
+  const SummarySchema schema = table.schema();
+  py::dict attrs;
+  const Hdf5Reader file(path);
+  for (const char* name : {"sweep.axes", "sweep.fingerprint", "sweep.runs", "sweep.cells", "sweep.samples", "sweep.seed",
+                           "sweep.state", "sweep.spec"})
+    if (const std::optional<AttributeValue> v = file.attribute("/", name)) attrs[name] = attribute_value(*v);
+  return summary_frame(schema, attrs, [&](std::size_t c, std::vector<double>& numbers, std::vector<std::string>& text) {
+    if (schema[c].type == SummaryColumn::Type::kString)
+      text = table.strings(schema[c].name);
+    else
+      numbers = table.numbers(schema[c].name);
+  });
 }
 
 py::object sweep_specification(const py::object& spec, std::optional<long> threads,
@@ -801,24 +839,22 @@ py::object sweep_specification(const py::object& spec, std::optional<long> threa
 
   if (out) {
     const SummaryTableReader table(*out);
-    return summary_frame(job, [&](std::size_t c, std::vector<double>& numbers, std::vector<std::string>& text) {
-      const SummaryColumn& column = job.schema[c];
-      if (column.type == SummaryColumn::Type::kString)
-        text = table.strings(column.name);
-      else
-        numbers = table.numbers(column.name);
-    });
+    return summary_frame(job.schema, job_attrs(job),
+                         [&](std::size_t c, std::vector<double>& numbers, std::vector<std::string>& text) {
+                           const SummaryColumn& column = job.schema[c];
+                           if (column.type == SummaryColumn::Type::kString)
+                             text = table.strings(column.name);
+                           else
+                             numbers = table.numbers(column.name);
+                         });
   }
-  return summary_frame(job, [&](std::size_t c, std::vector<double>& numbers, std::vector<std::string>& text) {
-    std::size_t slot = 0;  // the column's place among the numbers or the strings of a row
-    for (std::size_t k = 0; k < c; ++k)
-      if ((job.schema[k].type == SummaryColumn::Type::kString) == (job.schema[c].type == SummaryColumn::Type::kString))
-        ++slot;
+  return summary_frame(job.schema, job_attrs(job), [&](std::size_t c, std::vector<double>& numbers, std::vector<std::string>& text) {
+    const SummaryLayout::Slot slot = job.layout.slot_of(job.schema[c].name);
     for (const SummaryRow& row : rows) {
-      if (job.schema[c].type == SummaryColumn::Type::kString)
-        text.push_back(row.text[slot]);
+      if (slot.text)
+        text.push_back(row.text[slot.index]);
       else
-        numbers.push_back(row.numbers[slot]);
+        numbers.push_back(row.numbers[slot.index]);
     }
   });
 }
@@ -1043,8 +1079,11 @@ A failed run keeps its samples up to the failure; status says why.)doc")
                              "how the run ended: code, name, message, t_reached, ok")
       .def_property_readonly("stats", [](const Run& r) { return stats_of(r.data); },
                              "integrator statistics under the attribute names (steps, rhs_evals, ..., wall_time_s)")
-      .def_property_readonly("metrics", [](const Run& r) { return metrics_of(r.data); },
-                             "the metrics.* run attributes, without the prefix (docs/results_format.md §4)")
+      .def_property_readonly("metrics", [](const Run& r) { return metrics_of(r.data, false); },
+                             "the run's metrics, {column: value}: the metrics.<column> attributes of the results "
+                             "files and a sweep's summary columns, by the same names (docs/results_format.md §4)")
+      .def_property_readonly("metric_reasons", [](const Run& r) { return metrics_of(r.data, true); },
+                             "why a metric is NaN, {column: reason} (the metrics.<column>.reason attributes)")
       .def_property_readonly("config", [](const Run& r) { return Config{r.data->scenario, r.data->config_source}; },
                              "the configuration of the run (a copy)")
       .def_property_readonly("name", [](const Run& r) -> py::object {
@@ -1074,8 +1113,24 @@ a numerical failure does not raise: the Run keeps the samples reached and its st
 why. The GIL is released while integrating, so threads run simulations in parallel.
 record_steps=True also records U and S at every accepted step (Run.steps).)doc");
 
-  m.def("load", &load_runs, py::arg("path"),
-        "The runs of a results file (simulate, paper_reproduction, integrator_study or save) as {name: Run}.");
+  m.def(
+      "load",
+      [](const std::filesystem::path& path) -> py::object {
+        std::error_code ec;
+        if (std::filesystem::is_regular_file(path, ec) && Hdf5Reader(path).exists("/sweep")) return read_sweep(path);
+        return load_runs(path);
+      },
+      py::arg("path"),
+      "A results file: the runs of a file of simulate, paper_reproduction, integrator_study or save as {name: Run}; "
+      "the summary table of a sweep file as a DataFrame (as read_sweep; its kept trajectories: read_runs).");
+  m.def("read_runs", &load_runs, py::arg("path"),
+        "The runs under /runs of any results file as {name: Run}: those of simulate, paper_reproduction, "
+        "integrator_study or save, and the trajectories a sweep kept (sweep.save_trajectories).");
+  m.def("read_sweep", &read_sweep, py::arg("path"),
+        R"doc(The summary table of a sweep file as a pandas DataFrame: one row per complete run (a partial file
+of a running or killed sweep gives the rows it holds), the columns as written (int64, float64, str; the
+names of Run.metrics for the metrics), units and docs in frame.attrs["units"] and ["doc"], the file's
+sweep.* attributes (axes, fingerprint, runs, cells, samples, seed, state, spec) in frame.attrs.)doc");
 
   m.def(
       "save",

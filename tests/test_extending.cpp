@@ -24,7 +24,9 @@
 #include "engine/envelope.hpp"
 #include "engine/scenario_keys.hpp"
 #include "engine/simulation.hpp"
+#include "config/sweep.hpp"
 #include "ensemble/run_file.hpp"
+#include "ensemble/sweep_job.hpp"
 #include "integrators/registry.hpp"
 #include "integrators/root_location.hpp"
 #include "models/disturbance.hpp"
@@ -181,7 +183,8 @@ class HeunIntegrator final : public Integrator {
 };
 
 MetricInfo peak_tilt_info() {
-  return {"test_peak_tilt_deg", "deg", "the largest tilt of the body z axis from the vertical on the window", 1, {},
+  return {"test_peak_tilt_deg", {{"test_peak_tilt_deg", "deg"}},
+          "the largest tilt of the body z axis from the vertical on the window", MetricSpan::kWindow, {},
           [](const MetricContext& c) {
             double peak = 0.0;
             for (std::size_t i = 0; i < c.run.t.size(); ++i)
@@ -337,6 +340,15 @@ TEST_F(Extended, MetricIsInTheRunAttributes) {
     }
   EXPECT_NEAR(std::get<double>(it->second), peak, 1e-12);
   EXPECT_GT(peak, 0.0);
+  // and a column of a sweep's summary, with the same value: one registry entry, every output.
+  const ensemble::SweepJob job =
+      ensemble::make_sweep_job(config::load_sweep_config("[scenario]\nt_final = 6.0\n[sweep]\nsamples = 1\n", "<test>", {}));
+  const SummaryRow row = ensemble::compute_row(job, 0);
+  EXPECT_EQ(row.numbers[job.layout.number_slot("test_peak_tilt_deg")], std::get<double>(it->second));
+  EXPECT_EQ(row.numbers[job.layout.number_slot("rms_position_error")],
+            std::get<double>(std::find_if(attrs.begin(), attrs.end(), [](const auto& a) {
+                               return a.first == "metrics.rms_position_error";
+                             })->second));
 }
 
 }  // namespace

@@ -28,6 +28,7 @@
 #include <thread>
 #include <vector>
 
+#include "analysis/metric_registry.hpp"
 #include "io/hdf5_file.hpp"
 #include "tests/run_binary.hpp"
 
@@ -264,10 +265,6 @@ TEST_F(Hardening, EveryGridKeepsTheRunAndExplainsAbsentMetrics) {
       "--set controller.switching_mode=event",                            // event mode
       "--set scenario.t_final=5 --set scenario.output_dt=0.03 --set integrator.name=rk4 --record-steps",
   };
-  const std::vector<std::pair<std::string, std::size_t>> metrics = {
-      {"rms_position_error", 1}, {"max_position_error", 1}, {"rms_error_xyz", 3},
-      {"control_total_variation_per_s", 4}, {"surface_zero_crossings_per_s", 6},
-      {"control_energy_share_above_5Hz", 4}};
   int absent = 0;
   for (const std::string& args : cases) {
     SCOPED_TRACE(args);
@@ -275,17 +272,19 @@ TEST_F(Hardening, EveryGridKeepsTheRunAndExplainsAbsentMetrics) {
     const Completed c = run("simulate", args + " -q --out " + out().string());
     ASSERT_EQ(c.exit_code, 0) << c.err;
     EXPECT_EQ(read_string_attribute(out(), "/runs/run", "status"), "ok");
-    for (const auto& [name, size] : metrics) {
-      const std::string key = "metrics." + name;
-      const std::vector<double> values = size == 1 ? std::vector<double>{read_double_attribute(out(), "/runs/run", key)}
-                                                   : read_double_array_attribute(out(), "/runs/run", key);
-      ASSERT_EQ(values.size(), size) << key;
-      const bool all_finite = std::all_of(values.begin(), values.end(), [](double v) { return std::isfinite(v); });
-      const bool all_nan = std::all_of(values.begin(), values.end(), [](double v) { return std::isnan(v); });
-      if (all_finite) continue;
-      EXPECT_TRUE(all_nan) << key;
-      EXPECT_FALSE(read_string_attribute(out(), "/runs/run", key + ".reason").empty()) << key;
-      ++absent;
+    // Every column of every metric that applies: a number, or NaN and the reason.
+    for (const MetricInfo* metric : metric_registry().entries()) {
+      Scenario mode;
+      if (args.find("switching_mode=event") != std::string::npos) mode.controller.switching_mode = SwitchingMode::kEvent;
+      if (metric->applies && !metric->applies(mode)) continue;  // sliding fractions: event mode only
+      for (const MetricColumn& column : metric->columns) {
+        const std::string key = "metrics." + column.name;
+        const double value = read_double_attribute(out(), "/runs/run", key);
+        if (std::isfinite(value)) continue;
+        EXPECT_TRUE(std::isnan(value)) << key;
+        EXPECT_FALSE(read_string_attribute(out(), "/runs/run", key + ".reason").empty()) << key;
+        ++absent;
+      }
     }
   }
   EXPECT_GE(absent, 4) << "the coarse and short grids must leave some metrics out";

@@ -5,10 +5,12 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <string>
 #include <vector>
 
+#include "analysis/metric_registry.hpp"
 #include "engine/simulation.hpp"
 #include "experiments/common/reporting.hpp"
 #include "io/hdf5_file.hpp"
@@ -50,12 +52,21 @@ class StreamingTest : public TempFolderTest {
     EXPECT_GT(a.step_t.size(), whole.t.size());  // more accepted steps than samples: many chunks
     // The attributes computed from the kept window (metrics) are those of the whole run.
     const Hdf5Reader fa(batch_path), fb(stream_path);
-    for (const char* name : {"metrics.rms_position_error", "metrics.max_position_error"})
-      EXPECT_EQ(fa.double_attribute("/runs/run", name), fb.double_attribute("/runs/run", name)) << name;
-    for (const char* name : {"metrics.control_total_variation_per_s", "metrics.surface_zero_crossings_per_s",
-                             "metrics.control_energy_share_above_5Hz"})
-      EXPECT_TRUE(same_bits(fa.double_array_attribute("/runs/run", name), fb.double_array_attribute("/runs/run", name)))
-          << name;
+    // Every registered metric, the whole-run peaks among them (taken before the sink takes
+    // the rows away).
+    int compared = 0;
+    for (const MetricColumn& column : metric_registry().columns()) {
+      const std::string name = "metrics." + column.name;
+      if (!fa.has_attribute("/runs/run", name)) continue;  // not for this run (sliding outside event mode)
+      EXPECT_TRUE(same_bits({fa.double_attribute("/runs/run", name)}, {fb.double_attribute("/runs/run", name)})) << name;
+      ++compared;
+    }
+    EXPECT_GE(compared, 21);
+    // The peaks are the whole run's, finite, and those the batch run recorded.
+    EXPECT_TRUE(std::isfinite(kept.peaks.position_error) && std::isfinite(kept.peaks.tilt_deg));
+    EXPECT_EQ(kept.peaks.position_error, whole.peaks.position_error);
+    EXPECT_EQ(kept.peaks.tilt_deg, whole.peaks.tilt_deg);
+    EXPECT_EQ(fb.double_attribute("/runs/run", "metrics.peak_tilt_deg"), whole.peaks.tilt_deg);
     // What simulate() kept: the window's rows only, then the last sample.
     const Window w = default_window(s);
     ASSERT_FALSE(kept.t.empty());

@@ -40,7 +40,7 @@ def main():
     for law, run in runs.items():
         m = run.metrics  # on [10, 20] s, as the results files' metrics.* attributes
         print(f"{law:<18} {run.status.name:<6} {m['rms_position_error']:>12.3e} {m['max_position_error']:>12.3e} "
-              f"{m['control_total_variation_per_s'][1]:>12.3g} {run.stats['steps']:>7}")
+              f"{m['tv_U2']:>12.3g} {run.stats['steps']:>7}")
 
     fig, axes = plt.subplots(3, 1, sharex=True, figsize=(9, 8))
     for law, run in runs.items():

@@ -70,9 +70,11 @@ def test_arrays_are_read_only_views_with_the_file_values(tmp_path):
             assert run.steps[name].tobytes() == g["steps"][name][()].tobytes()
         for k, v in run.stats.items():
             assert g.attrs[k] == v, k
-        assert set(run.metrics) == {k[len("metrics."):] for k in g.attrs if k.startswith("metrics.")}
-        assert "sliding_time_fraction" in run.metrics
+        assert set(run.metrics) == {k[len("metrics."):] for k in g.attrs
+                                    if k.startswith("metrics.") and k != "metrics.window" and not k.endswith(".reason")}
+        assert {"sliding_fraction_phi", "tv_U1", "peak_tilt_deg"} <= set(run.metrics)
         for k, v in run.metrics.items():
+            assert isinstance(v, float), k
             assert np.asarray(g.attrs["metrics." + k]).tobytes() == np.asarray(v).tobytes(), k
     assert run.events.shape[1] == 3 and len(run.events) == run.stats["events"] > 0
     assert set(np.unique(run.events[:, 2])) <= {0.0, 1.0, 2.0}
@@ -126,9 +128,12 @@ def test_a_failed_run_keeps_its_partial_data_and_status(tmp_path):
     assert run.state.shape == (len(run.t), 12) and np.isfinite(run.state).all()
     assert run.stats["steps"] == 400
     # The run did not reach the metrics window: every metric is NaN, with its reason.
-    values = {k: v for k, v in run.metrics.items() if k != "window" and not k.endswith(".reason")}
-    assert values and all(np.isnan(np.asarray(v)).all() for v in values.values())
-    assert "before the end of the metrics window" in run.metrics["rms_position_error.reason"]
+    # (The whole-run peaks are taken on the samples it made.)
+    window = {k: v for k, v in run.metrics.items() if not k.startswith("peak_")}
+    assert window and all(np.isnan(v) for v in window.values())
+    assert set(run.metric_reasons) == set(window)
+    assert "before the end of the metrics window" in run.metric_reasons["rms_position_error"]
+    assert np.isfinite(run.metrics["peak_position_error"]) and np.isfinite(run.metrics["peak_tilt_deg"])
     run.save(tmp_path / "py.h5")
     assert_same_run(tmp_path / "cli.h5", tmp_path / "py.h5")
     loaded = quadsim.load(tmp_path / "py.h5")["run"]

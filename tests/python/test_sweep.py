@@ -259,3 +259,64 @@ def test_ctrl_c_keeps_the_finished_rows_and_resume_completes_them(tmp_path, caps
     resumed = quadsim.sweep(spec, threads=2, out=out, resume=True)
     pd.testing.assert_frame_equal(without_wall(resumed), without_wall(quadsim.sweep(spec, threads=2)),
                                   check_exact=True)
+
+
+def test_every_metric_has_one_name_and_one_value_in_every_output(write_toml, tmp_path):
+    # Runs in smooth and event mode (the sliding fractions apply to the second), one that
+    # ends before its metrics window (NaN with a reason): each registered metric column
+    # under the same name, with the same value bit for bit, in the kept run's attributes,
+    # the summary row of the file, its CSV, the DataFrames of quadsim.sweep and
+    # read_sweep, and Run.metrics of the same run made by quadsim.simulate.
+    spec = write_toml("""
+[scenario]
+t_final = 4.0
+[sweep]
+save_trajectories = "all"
+variants.smooth = { "controller.switching_mode" = "smooth" }
+variants.event = { "controller.switching" = "sign", "controller.switching_mode" = "event" }
+variants.short = { "integrator.max_steps" = 300 }
+""", "metrics.toml")
+    out, csv = tmp_path / "m.h5", tmp_path / "m.csv"
+    code, _, err = run_sweep_binary(spec, "--out", out, "--csv", csv, "--quiet")
+    assert code == 0, err
+    frame = quadsim.read_sweep(out)
+    live = quadsim.sweep(spec, threads=1)
+    table = pd.read_csv(csv, float_precision="round_trip")  # the CSV holds the shortest exact form
+    runs = quadsim.read_runs(out)
+    assert len(frame) == 3 and len(runs) == 3
+    metric_columns = [c for c in frame.columns if c in set(runs[next(iter(runs))].metrics) | {
+        "sliding_fraction_phi", "sliding_fraction_theta", "sliding_fraction_psi", "sliding_fraction_x",
+        "sliding_fraction_y", "sliding_fraction_z"}]
+    assert {"rms_position_error", "rms_error_x", "tv_U1", "tv_U4", "zero_crossings_S_z", "hf_share_U2",
+            "peak_tilt_deg", "sliding_fraction_theta"} <= set(metric_columns)
+    variants = {"smooth": {"controller": {"switching_mode": "smooth"}},
+                "event": {"controller": {"switching": "sign", "switching_mode": "event"}},
+                "short": {"integrator": {"max_steps": 300}}}
+    checked = 0
+    for i, name in enumerate(frame["variant"]):
+        run = runs[f"run_{i}"]
+        fresh = quadsim.simulate(quadsim.Config({"scenario": {"t_final": 4.0}, **variants[name]}))
+        with h5py.File(out, "r") as f:
+            attrs = f[f"runs/run_{i}"].attrs
+            for column in metric_columns:
+                value = frame[column][i]
+                bits = np.float64(value).tobytes()
+                assert np.float64(live[column][i]).tobytes() == bits, (name, column)
+                assert np.float64(table[column][i]).tobytes() == bits or (np.isnan(value) and np.isnan(table[column][i])), \
+                    (name, column)
+                if column not in run.metrics:  # does not apply to this run: NaN in the row
+                    assert column.startswith("sliding_fraction") and name != "event" and np.isnan(value), (name, column)
+                    assert "metrics." + column not in attrs and column not in fresh.metrics
+                    continue
+                assert np.float64(attrs["metrics." + column]).tobytes() == bits, (name, column)
+                assert np.float64(run.metrics[column]).tobytes() == bits, (name, column)
+                assert np.float64(fresh.metrics[column]).tobytes() == bits, (name, column)
+                checked += 1
+        if name == "short":
+            assert frame["status_code"][i] == 1 and np.isnan(frame["rms_position_error"][i])
+            assert "metrics window" in run.metric_reasons["rms_position_error"]
+    assert checked >= 3 * 21
+    # One unit per column, the same in the file and the live frame.
+    assert frame.attrs["units"] == live.attrs["units"] and frame.attrs["units"]["tv_U4"] == "N m/s"
+    # quadsim.load on a sweep file is its table.
+    pd.testing.assert_frame_equal(quadsim.load(out), frame)
