@@ -8,7 +8,8 @@
 #include <vector>
 
 #include <fmt/format.h>
-#include <unsupported/Eigen/FFT>
+
+#include "analysis/dft.hpp"
 
 namespace quadsim {
 
@@ -176,7 +177,7 @@ std::vector<double> spectral_shares_above(std::span<const std::span<const double
   // the pair's larger signal, so each signal enters scaled to unit RMS (the share does
   // not depend on the scale): both then see the round-off a transform of their own
   // would. A constant signal (zero after removing its mean) has share 0 and takes no
-  // part. One plan serves every transform.
+  // part. The transform costs O(n log n) at any n (analysis/dft.hpp).
   std::vector<std::vector<double>> scaled;
   std::vector<std::size_t> index;
   for (std::size_t s = 0; s < signals.size(); ++s) {
@@ -193,13 +194,12 @@ std::vector<double> spectral_shares_above(std::span<const std::span<const double
     scaled.push_back(std::move(v));
     index.push_back(s);
   }
-  Eigen::FFT<double> fft;
-  std::vector<std::complex<double>> z(n), spectrum;
+  std::vector<std::complex<double>> z(n), spectrum(n);
   const double bin_hz = 1.0 / (static_cast<double>(n) * dt);
   for (std::size_t first = 0; first < scaled.size(); first += 2) {
     const bool pair = first + 1 < scaled.size();
     for (std::size_t i = 0; i < n; ++i) z[i] = {scaled[first][i], pair ? scaled[first + 1][i] : 0.0};
-    fft.fwd(spectrum, z);
+    dft(z, spectrum);
     double total_a = 0.0, above_a = 0.0, total_b = 0.0, above_b = 0.0;
     for (std::size_t k = 1; k < n; ++k) {
       const std::complex<double> mirror = std::conj(spectrum[n - k]);

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <iterator>
+#include <map>
 #include <mutex>
 #include <set>
 
@@ -31,6 +32,10 @@ struct KeyTable {
   std::deque<ScenarioKey> keys;
   std::set<std::string> reference_kinds, disturbance_kinds;  // whose keys are in `keys`
   std::size_t reference_version = static_cast<std::size_t>(-1), disturbance_version = static_cast<std::size_t>(-1);
+  // Every key (aliases too) by its full name, for find_scenario_key; remade when the
+  // table grows (deque elements do not move).
+  std::map<std::string, const ScenarioKey*, std::less<>> by_name;
+  std::size_t indexed = 0;
 };
 KeyTable& key_table() {
   static KeyTable* table = new KeyTable;  // never destroyed: keys may be read during static destruction
@@ -430,14 +435,19 @@ void add_aliases(std::deque<ScenarioKey>& keys) {
 void add_all_channel_aliases(std::deque<ScenarioKey>& keys, std::size_t from) {
   std::vector<ScenarioKey> added;
   const std::string first = "disturbance." + std::string(kDisturbanceChannels[0]) + ".";
+  // The keys by name, once: a scan of the table per key was a sixth of a short run's
+  // whole process.
+  std::map<std::string, const ScenarioKey*, std::less<>> by_name;
+  for (const ScenarioKey& t : keys)
+    if (!t.is_alias()) by_name.emplace(t.full_name(), &t);
   for (std::size_t i = from; i < keys.size(); ++i) {
     const ScenarioKey& k = keys[i];
     if (k.is_alias() || k.full_name().rfind(first, 0) != 0) continue;
     const std::string rest = k.full_name().substr(first.size());
     std::vector<const ScenarioKey*> targets;
-    for (const ScenarioKey& t : keys)
-      for (const std::string_view ch : kDisturbanceChannels)
-        if (!t.is_alias() && t.full_name() == "disturbance." + std::string(ch) + "." + rest) targets.push_back(&t);
+    for (const std::string_view ch : kDisturbanceChannels)
+      if (const auto it = by_name.find("disturbance." + std::string(ch) + "." + rest); it != by_name.end())
+        targets.push_back(it->second);
     ScenarioKey a = k;
     a.name = "all." + rest;
     a.doc = "alias: disturbance.<channel>." + rest + " of all six channels";
@@ -476,19 +486,20 @@ const std::deque<ScenarioKey>& scenario_keys() {
   }
   t.reference_version = rv;
   t.disturbance_version = dv;
+  for (; t.indexed < t.keys.size(); ++t.indexed) t.by_name.emplace(t.keys[t.indexed].full_name(), &t.keys[t.indexed]);
   return t.keys;
 }
 
 const ScenarioKey* find_scenario_key(const std::string& section, const std::string& name) {
-  for (const auto& k : scenario_keys())
-    if (k.section == section && k.name == name) return &k;
-  return nullptr;
+  return find_scenario_key(section + "." + name);
 }
 
 const ScenarioKey* find_scenario_key(const std::string& full_name) {
-  const auto dot = full_name.find('.');
-  if (dot == std::string::npos) return nullptr;
-  return find_scenario_key(full_name.substr(0, dot), full_name.substr(dot + 1));
+  scenario_keys();  // the table as the registries are now, indexed
+  KeyTable& t = key_table();
+  const std::lock_guard<std::mutex> lock(t.mutex);
+  const auto it = t.by_name.find(full_name);
+  return it == t.by_name.end() ? nullptr : it->second;
 }
 
 std::string KeyPath::name() const {

@@ -142,10 +142,11 @@ TEST_F(SweepTest, OneAndTwoThreadsGiveTheSameTable) {
 // and with more and more rows) keeps a file that opens, whose rows are exactly rows of
 // the uninterrupted sweep; --resume then ends with the same table.
 TEST_F(SweepTest, KilledSweepKeepsItsRowsAndResumes) {
-  // Runs long enough (about 10 ms each) that rows reach the file in many flushes (every
-  // 0.2 s) before the sweep ends, even on a fast machine: killed at 120 rows, it is
-  // still short of 270.
-  const fs::path s = spec(sweep_spec(30, 12.0));
+  // Runs long enough (40 s simulated, about 10 ms of CPU each) that rows reach the file in
+  // many flushes (every 0.2 s) before the sweep ends, even on a fast machine: killed at
+  // 120 rows, it is still short of 270. (12 s runs were enough until the metrics became
+  // cheap: a whole 270-run sweep then took 0.37 s on 2 cores.)
+  const fs::path s = spec(sweep_spec(30, 40.0));
   const fs::path ref = dir_ / "ref.h5", out = dir_ / "killed.h5";
   ASSERT_EQ(sweep(s.string() + " --out " + ref.string() + " -q").exit_code, 0);
   const SummaryTableReader reference(ref);
@@ -195,7 +196,7 @@ TEST_F(SweepTest, KilledSweepKeepsItsRowsAndResumes) {
 TEST_F(SweepTest, SigintAndSigtermStopAfterFlushing) {
   // Runs long enough that the sweep is still running when the signal comes, even on a
   // fast machine (as in KilledSweepKeepsItsRowsAndResumes).
-  const fs::path s = spec(sweep_spec(30, 12.0));
+  const fs::path s = spec(sweep_spec(30, 40.0));
   const fs::path out = dir_ / "out.h5", ref = dir_ / "ref.h5";
   const std::vector<std::string> args = {s.string(), "--out", out.string(), "--resume"};
   for (int signal : {SIGINT, SIGTERM}) {
