@@ -106,6 +106,12 @@ class ClosedLoop final : public OdeSystem {
 
   // The reference trajectory the controller tracks (the scenario's component).
   const Reference& reference() const { return *reference_; }
+  // x_d, y_d, z_d at t: the reference row's position as diagnostics() records it, for the
+  // price of the reference alone.
+  std::array<double, 3> reference_position(double t) const {
+    const ReferenceSample r = reference_and_disturbance(t, nullptr);
+    return {r.x.p, r.y.p, r.z.p};
+  }
   // The times in (t0, t1] where a disturbance jumps (a step), in order: the right-hand
   // side is discontinuous there, and the simulator restarts the integrator at each.
   std::vector<double> discontinuities(double t0, double t1) const;

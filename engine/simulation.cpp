@@ -53,6 +53,19 @@ class Recorder {
   void record_with(double t, std::span<const double> x, Diagnose&& diagnose) {
     if (options_.progress != nullptr) options_.progress->store(t, std::memory_order_relaxed);
     if (grid_cut_) return;
+    if (options_.window_only && options_.sink == nullptr && !kept(t)) {
+      const std::array<double, 3> position = loop_.reference_position(t);
+      const std::array<double, 6> reference = {0.0, 0.0, 0.0, position[0], position[1], position[2]};
+      if (const char* bad = first_non_finite(t, {{"state", x.first(12)}, {"aux_state", x.subspan(12)},
+                                                 {"reference", reference}})) {
+        grid_cut_ = true;
+        non_finite(bad, t, last_t_);
+        return;
+      }
+      last_t_ = t;
+      note_peaks(x, reference);
+      return;
+    }
     const Diagnostics d = diagnose();
     // No NaN or infinity reaches a dataset: the first such row ends the grid's records
     // and, on a run that was going well, the run's status (docs/results_format.md §4).
@@ -232,7 +245,9 @@ class Recorder {
         t->data.reserve(samples * t->cols());
     };
     if (options_.sink == nullptr) {
-      reserve_grid(rows_, grid.size());
+      reserve_grid(rows_, options_.window_only ? static_cast<std::size_t>(std::count_if(
+                                                     grid.begin(), grid.end(), [&](double t) { return kept(t); }))
+                                               : grid.size());
       return;
     }
     reserve_grid(rows_, std::min(grid.size(), options_.chunk_rows));

@@ -94,6 +94,12 @@ struct RunOptions {
   // writer of io/run_schema.hpp every chunk but the last is written whole, once.
   std::size_t chunk_rows = 1024;
   double keep_from = 0.0, keep_to = 0.0;  // s
+  // Without a sink: record the output grid only for keep_from <= t <= keep_to, for a
+  // summary that needs the metrics window alone (a sweep's row). The samples outside it
+  // cost no diagnostics: only their state's finiteness is checked and RunResult::peaks
+  // taken (from the reference's position). A non-finite control or surface there is not
+  // seen as a recorded row's would be (the integrator sees the state it makes).
+  bool window_only = false;
   // When set, every output sample stores its time t here (relaxed), for a progress
   // display running in another thread.
   std::atomic<double>* progress = nullptr;

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "analysis/run_summary.hpp"
+#include "ensemble/run_file.hpp"
 #include "engine/sweep/random.hpp"
 #include "io/provenance.hpp"
 
@@ -64,7 +65,11 @@ SummaryRow compute_row(const SweepJob& job, long index) {
   SweepRun run = expand(spec, index);
   SummaryLayout::Row row = job.layout.row();
   try {
-    const RunResult result = simulate(run.scenario);
+    // The row needs the metrics window's samples only (and the peaks, taken on all).
+    RunOptions options;
+    keep_metrics_window(run.scenario, options);
+    options.window_only = true;
+    const RunResult result = simulate(run.scenario, options);
     for (auto& [name, value] : summarize_run(run.scenario, result)) row.set(name, value);
     row.set("status", result.status.text());
   } catch (const std::exception& e) {

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "analysis/metric_registry.hpp"
+#include "analysis/metrics.hpp"
 #include "engine/simulation.hpp"
 #include "experiments/common/reporting.hpp"
 #include "io/hdf5_file.hpp"
@@ -111,6 +112,56 @@ TEST_F(StreamingTest, ARunEndingBeforeTheWindowKeepsItsLastSample) {
   EXPECT_TRUE(same_bits(std::vector<double>(kept.state.data), std::vector<double>(whole.state.row(whole.t.size() - 1).begin(),
                                                                                    whole.state.row(whole.t.size() - 1).end())));
   EXPECT_EQ(kept.status.code, whole.status.code);
+}
+
+// A run recorded for its metrics window only (a sweep's row, RunOptions::window_only):
+// the window's rows are the whole run's bit for bit, no row outside it, the same status,
+// statistics and peaks (over every sample); its metrics are the whole run's. Smooth,
+// event mode and sampled.
+TEST_F(StreamingTest, WindowOnlyRecordsTheWindowAndThePeaks) {
+  for (const std::string mode : {"smooth", "event", "sampled"}) {
+    SCOPED_TRACE(mode);
+    Scenario s;
+    s.t_final = 8.0;
+    if (mode == "event") {
+      s.controller.switching = Switching::kSign;
+      s.controller.switching_mode = SwitchingMode::kEvent;
+    } else if (mode == "sampled") {
+      s.controller.sample_rate = 1000.0;
+      s.integrator = "rk45";
+    }
+    const Window w = default_window(s);
+    const RunResult whole = simulate(s);
+    RunOptions o;
+    o.keep_from = w.t_a - 1e-9;
+    o.keep_to = w.t_b + 1e-9;
+    o.window_only = true;
+    const RunResult part = simulate(s, o);
+    ASSERT_TRUE(whole.status.ok() && part.status.ok());
+    ASSERT_FALSE(part.t.empty());
+    EXPECT_GE(part.t.front(), w.t_a - 1e-9);
+    std::size_t first = 0;
+    while (whole.t[first] < part.t.front()) ++first;
+    ASSERT_EQ(whole.t.size() - first, part.t.size());
+    for (std::size_t i = 0; i < part.t.size(); ++i) {
+      ASSERT_EQ(part.t[i], whole.t[first + i]);
+      for (const auto& [a, b] : {std::pair{&part.state, &whole.state}, {&part.control, &whole.control},
+                                 {&part.surface, &whole.surface}, {&part.reference, &whole.reference}})
+        ASSERT_TRUE(same_bits(std::vector<double>(a->row(i).begin(), a->row(i).end()),
+                              std::vector<double>(b->row(first + i).begin(), b->row(first + i).end())))
+            << "row " << i;
+    }
+    EXPECT_EQ(part.stats.steps, whole.stats.steps);
+    EXPECT_EQ(part.stats.rhs_evals, whole.stats.rhs_evals);
+    EXPECT_EQ(part.peaks.position_error, whole.peaks.position_error);
+    EXPECT_EQ(part.peaks.tilt_deg, whole.peaks.tilt_deg);
+    EXPECT_TRUE(std::isfinite(part.peaks.tilt_deg));
+    const SummaryMetrics a = summary_metrics(part, s), b = summary_metrics(whole, s);
+    ASSERT_TRUE(a.tracking && b.tracking && a.chattering && b.chattering);
+    EXPECT_EQ(a.tracking->position.rms, b.tracking->position.rms);
+    EXPECT_EQ(a.chattering->control_total_variation_per_s, b.chattering->control_total_variation_per_s);
+    EXPECT_EQ(a.high_frequency_share, b.high_frequency_share);
+  }
 }
 
 }  // namespace
