@@ -10,7 +10,9 @@
 #include <fstream>
 #include <thread>
 
+#include "config/attributes.hpp"
 #include "ensemble/run_file.hpp"
+#include "io/run_schema.hpp"
 #include "ensemble/progress.hpp"
 
 namespace quadsim::ensemble {
@@ -110,38 +112,28 @@ std::size_t WorkQueue::remaining() const {
   return handed >= pending_ ? 0 : pending_ - handed;
 }
 
-void RowQueue::push(SummaryRow row) {
-  {
-    const std::lock_guard lock(mutex_);
-    rows_.push_back(std::move(row));
-  }
-  ready_.notify_one();
-}
-
-void RowQueue::pop_all(std::vector<SummaryRow>& out, std::chrono::milliseconds timeout) {
-  std::unique_lock lock(mutex_);
-  ready_.wait_for(lock, timeout, [this] { return !rows_.empty(); });
-  while (!rows_.empty()) {
-    out.push_back(std::move(rows_.front()));
-    rows_.pop_front();
-  }
-}
-
-WorkerPool::WorkerPool(const SweepJob& job, WorkQueue& work, RowQueue& rows, int threads) : work_(work) {
+WorkerPool::WorkerPool(int threads, std::function<std::optional<long>()> take, std::function<void(long)> task)
+    : take_(std::move(take)), task_(std::move(task)) {
   for (int k = 0; k < threads; ++k)
-    threads_.emplace_back([this, &job, &work, &rows] {
-      while (auto index = work.take()) {
+    threads_.emplace_back([this] {
+      while (!stopped_) {
+        const std::optional<long> index = take_();
+        if (!index) break;
         ++active_;
-        rows.push(compute_row(job, *index));
+        task_(*index);
         --active_;
       }
     });
 }
 
+WorkerPool::WorkerPool(const SweepJob& job, WorkQueue& work, RowQueue& rows, int threads)
+    : WorkerPool(
+          threads, [&work] { return work.take(); }, [&job, &rows](long index) { rows.push(compute_row(job, index)); }) {}
+
 WorkerPool::~WorkerPool() {
   // Left early (an exception): no run is started any more. After a complete sweep the
-  // queue is empty and stopping it changes nothing.
-  work_.stop();
+  // queue is empty and stopping changes nothing.
+  stopped_ = true;
   join();
 }
 
@@ -173,8 +165,10 @@ struct FinalReport {
 };
 
 // Rewrites the partial file as the final one: the summary sorted by index, then the
-// kept trajectories (their runs integrated again: a run is a pure function of the
-// specification and its index), committed atomically over the partial file.
+// kept trajectories, read from the files written with their rows (a run
+// whose file is missing, from a sweep begun by an earlier version, is integrated again:
+// a run is a pure function of the specification and its index), committed atomically
+// over the partial file; then the kept files are removed.
 FinalReport finalize(const SweepJob& job, const SweepOptions& options, int threads, const Io& io) {
   std::shared_ptr<void> lock = io.lock_files();
   FinalReport report;
@@ -197,43 +191,62 @@ FinalReport finalize(const SweepJob& job, const SweepOptions& options, int threa
     selected.erase(std::unique(selected.begin(), selected.end(),
                                [](const auto& a, const auto& b) { return a.first == b.first; }),
                    selected.end());
-    const std::size_t batch = static_cast<std::size_t>(std::max(1, threads));
-    for (std::size_t b = 0; b < selected.size(); b += batch) {
+    std::vector<std::pair<long, int>> again;
+    for (const auto& [i, row_code] : selected) {
       if (io.stop_requested()) throw Interrupted{};
-      const std::size_t n = std::min(batch, selected.size() - b);
-      std::vector<RunResult> results(n);
-      std::vector<Scenario> scenarios(n);
+      const std::filesystem::path kept = kept_run_file(job, options.out, i);
+      if (!std::filesystem::exists(kept)) {
+        again.emplace_back(i, row_code);
+        continue;
+      }
+      // The run as its file holds it (datasets, statistics, configuration), written again:
+      // the same datasets and attributes (its wall time included).
+      const std::string name = run_group_name(job, i);
+      const Scenario scenario = config::scenario_from_attributes(Hdf5Reader(kept), "/runs/" + name);
+      write_run(file, name, scenario, read_run(kept, name));
+      ++report.trajectories;
+    }
+    if (!again.empty())
+      io.err(fmt::format("sweep: {} kept run(s) without their file (a sweep begun by an earlier version): "
+                         "integrated again\n",
+                         again.size()));
+    const std::size_t batch = static_cast<std::size_t>(std::max(1, threads));
+    for (std::size_t b = 0; b < again.size(); b += batch) {
+      if (io.stop_requested()) throw Interrupted{};
+      const std::size_t n = std::min(batch, again.size() - b);
       std::vector<std::string> errors(n);
+      std::vector<std::pair<Scenario, RunResult>> runs;
       {
         lock.reset();  // the runs need no file
         const Relock relock{lock, io};
-        std::vector<std::thread> workers;
-        for (std::size_t k = 0; k < n; ++k)
-          workers.emplace_back([&, k] {
-            try {
-              results[k] = simulate_run(job, selected[b + k].first, &scenarios[k]);
-            } catch (const std::exception& e) {
-              errors[k] = e.what();
-            }
-          });
-        for (auto& w : workers) w.join();
+        runs = run_all<std::pair<Scenario, RunResult>>(n, threads, [&](std::size_t k) {
+          std::pair<Scenario, RunResult> out;
+          try {
+            out.second = simulate_run(job, again[b + k].first, &out.first);
+          } catch (const std::exception& e) {
+            errors[k] = e.what();
+          }
+          return out;
+        });
       }
       for (std::size_t k = 0; k < n; ++k) {
-        const auto [i, row_code] = selected[b + k];
+        const auto [i, row_code] = again[b + k];
         if (!errors[k].empty()) {
           io.err(fmt::format("sweep: run {}: no trajectory kept: {}\n", i, errors[k]));
           continue;
         }
-        if (static_cast<int>(results[k].status.code) != row_code)
+        const RunResult& result = runs[k].second;
+        if (static_cast<int>(result.status.code) != row_code)
           io.err(fmt::format("sweep: run {} integrated again ended with {} where its row says {}\n", i,
-                             status_code_name(static_cast<int>(results[k].status.code)),
-                             status_code_name(row_code)));
-        write_run(file, run_group_name(job, i), scenarios[k], results[k]);
+                             status_code_name(static_cast<int>(result.status.code)), status_code_name(row_code)));
+        write_run(file, run_group_name(job, i), runs[k].first, result);
         ++report.trajectories;
       }
     }
   }
   file.commit();
+  std::error_code ec;
+  std::filesystem::remove_all(kept_runs_folder(options.out), ec);  // what is left of it is harmless
   return report;
 }
 
@@ -328,7 +341,16 @@ int run_sweep(const SweepJob& job, const SweepOptions& options, RemoteWorkers* r
 
   {
     WorkerPool pool(job, work, rows, options.threads);
-    std::vector<SummaryRow> incoming;
+    std::vector<ComputedRow> incoming;
+    // A kept run's file before its row: a row in the file means its trajectory is kept.
+    const auto take_in = [&](const ComputedRow& r) {
+      if (r.kept) {
+        const auto file_lock = io.lock_files();
+        write_kept_run(job, options.out, r.index, *r.kept);
+      }
+      writer->append(r.row);
+      progress.add(static_cast<int>(r.row.numbers[code_slot]));
+    };
     std::size_t received = 0;
     const std::size_t expected = work.total();
     auto last_flush = Clock::now();
@@ -342,10 +364,7 @@ int run_sweep(const SweepJob& job, const SweepOptions& options, RemoteWorkers* r
         pool.join();
         incoming.clear();
         rows.pop_all(incoming, std::chrono::milliseconds(0));
-        for (const SummaryRow& r : incoming) {
-          writer->append(r);
-          progress.add(static_cast<int>(r.numbers[code_slot]));
-        }
+        for (const ComputedRow& r : incoming) take_in(r);
         lock = io.lock_files();
         writer->close();
         writer.reset();
@@ -356,10 +375,9 @@ int run_sweep(const SweepJob& job, const SweepOptions& options, RemoteWorkers* r
       incoming.clear();
       rows.pop_all(incoming, std::chrono::milliseconds(remote ? 1 : 50));
       if (remote) remote->poll(work, incoming);
-      for (const SummaryRow& r : incoming) {
-        writer->append(r);
-        progress.add(static_cast<int>(r.numbers[code_slot]));
-        run_seconds += r.numbers[wall_slot];
+      for (const ComputedRow& r : incoming) {
+        take_in(r);
+        run_seconds += r.row.numbers[wall_slot];
       }
       received += incoming.size();
       // Flush often enough that a completed run reaches the file within a second at most,
@@ -438,7 +456,7 @@ std::vector<SummaryRow> compute_sweep_rows(const SweepJob& job, int threads, boo
   bool stopped = false;
   {
     WorkerPool pool(job, work, queue, threads);
-    std::vector<SummaryRow> incoming;
+    std::vector<ComputedRow> incoming;
     while (rows.size() < static_cast<std::size_t>(total)) {
       if (io.stop_requested()) {
         stopped = true;
@@ -447,17 +465,17 @@ std::vector<SummaryRow> compute_sweep_rows(const SweepJob& job, int threads, boo
       }
       incoming.clear();
       queue.pop_all(incoming, std::chrono::milliseconds(50));
-      for (SummaryRow& r : incoming) {
-        progress.add(static_cast<int>(r.numbers[code_slot]));
-        rows.push_back(std::move(r));
+      for (ComputedRow& r : incoming) {
+        progress.add(static_cast<int>(r.row.numbers[code_slot]));
+        rows.push_back(std::move(r.row));
       }
       progress.maybe_print();
     }
   }  // joins: the runs in progress finish
   if (stopped) {
-    std::vector<SummaryRow> rest;
+    std::vector<ComputedRow> rest;
     queue.pop_all(rest, std::chrono::milliseconds(0));
-    for (const SummaryRow& r : rest) progress.add(static_cast<int>(r.numbers[code_slot]));
+    for (const ComputedRow& r : rest) progress.add(static_cast<int>(r.row.numbers[code_slot]));
     progress.finish();
     throw SweepInterrupted{progress.done(), total, false};
   }

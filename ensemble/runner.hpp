@@ -47,33 +47,63 @@ class WorkQueue {
   std::atomic<bool> stopped_{false};
 };
 
-// Rows finished by worker threads, waiting for the writer.
-class RowQueue {
+// Results finished by worker threads, waiting for the thread that collects them.
+template <class T>
+class ResultQueue {
  public:
-  void push(SummaryRow row);
-  // Moves every waiting row into out, waiting up to `timeout` for the first.
-  void pop_all(std::vector<SummaryRow>& out, std::chrono::milliseconds timeout);
+  void push(T item) {
+    {
+      const std::lock_guard lock(mutex_);
+      items_.push_back(std::move(item));
+    }
+    ready_.notify_one();
+  }
+  // Moves every waiting result into out, waiting up to `timeout` for the first.
+  void pop_all(std::vector<T>& out, std::chrono::milliseconds timeout) {
+    std::unique_lock lock(mutex_);
+    ready_.wait_for(lock, timeout, [this] { return !items_.empty(); });
+    while (!items_.empty()) {
+      out.push_back(std::move(items_.front()));
+      items_.pop_front();
+    }
+  }
 
  private:
   std::mutex mutex_;
   std::condition_variable ready_;
-  std::deque<SummaryRow> rows_;
+  std::deque<T> items_;
 };
+using RowQueue = ResultQueue<ComputedRow>;
 
-// Worker threads computing rows of a WorkQueue into a RowQueue.
+// The one pool of worker threads of every many-run computation (a sweep's rows in this
+// process and on each MPI rank, the studies' runs): each thread takes an index from
+// `take` until it has none and hands it to `task`.
 class WorkerPool {
  public:
+  WorkerPool(int threads, std::function<std::optional<long>()> take, std::function<void(long)> task);
+  // A sweep's rows: the runs of `work`, computed (compute_row) into `rows`.
   WorkerPool(const SweepJob& job, WorkQueue& work, RowQueue& rows, int threads);
-  ~WorkerPool();  // stops the queue (no run starts any more) and joins
+  ~WorkerPool();  // stops taking (no run starts any more) and joins
   void join();
   int threads() const { return static_cast<int>(threads_.size()); }
   bool idle() const { return active_ == 0; }
 
  private:
-  WorkQueue& work_;
+  std::function<std::optional<long>()> take_;
+  std::function<void(long)> task_;
+  std::atomic<bool> stopped_{false};
   std::vector<std::thread> threads_;
   std::atomic<int> active_{0};
 };
+
+// Runs task(0) .. task(n - 1) on `threads` threads of the pool and returns the results in
+// index order. A task's exception is rethrown (the first, after every thread has
+// finished). stop_requested, polled every 50 ms, stops the pool (the tasks in progress
+// finish) and throws SweepInterrupted; progress(done) is called as tasks finish.
+template <class R>
+std::vector<R> run_all(std::size_t n, int threads, const std::function<R(std::size_t)>& task,
+                       const std::function<bool()>& stop_requested = {},
+                       const std::function<void(std::size_t done)>& progress = {});
 
 // Other processes computing rows (MPI ranks), serviced from the writer's loop.
 class RemoteWorkers {
@@ -83,7 +113,7 @@ class RemoteWorkers {
   virtual int threads() const = 0;
   // Hands out batches from `work` on request and collects finished rows; returns
   // whether anything arrived.
-  virtual bool poll(WorkQueue& work, std::vector<SummaryRow>& rows) = 0;
+  virtual bool poll(WorkQueue& work, std::vector<ComputedRow>& rows) = 0;
   // Every other process has been told there is no more work and has finished.
   virtual bool finished() const = 0;
   // Ends every process (after an interruption), with this exit code: for the caller,
@@ -146,5 +176,56 @@ std::vector<SummaryRow> compute_sweep_rows(const SweepJob& job, int threads, boo
 // The summary table of a sweep file as CSV: a header of column names, then one line per
 // row; NaN as "nan", strings quoted.
 void write_csv(const std::filesystem::path& results, const std::filesystem::path& csv);
+
+// ---- run_all ----------------------------------------------------------------------
+
+template <class R>
+std::vector<R> run_all(std::size_t n, int threads, const std::function<R(std::size_t)>& task,
+                       const std::function<bool()>& stop_requested, const std::function<void(std::size_t)>& progress) {
+  std::vector<R> results(n);
+  std::atomic<long> next{0};
+  std::mutex error_mutex;
+  std::exception_ptr error;
+  ResultQueue<std::size_t> finished;
+  std::atomic<bool> stop{false};
+  std::size_t done = 0;
+  {
+    WorkerPool pool(
+        std::max(1, std::min<int>(threads, static_cast<int>(std::max<std::size_t>(n, 1)))),
+        [&]() -> std::optional<long> {
+          if (stop) return std::nullopt;
+          const long i = next.fetch_add(1);
+          return i < static_cast<long>(n) ? std::optional<long>(i) : std::nullopt;
+        },
+        [&](long i) {
+          try {
+            results[static_cast<std::size_t>(i)] = task(static_cast<std::size_t>(i));
+          } catch (...) {
+            const std::lock_guard lock(error_mutex);
+            if (!error) error = std::current_exception();
+            stop = true;
+          }
+          finished.push(static_cast<std::size_t>(i));
+        });
+    std::vector<std::size_t> arrived;
+    while (done < n && !stop) {
+      if (stop_requested && stop_requested()) {
+        stop = true;
+        break;
+      }
+      arrived.clear();
+      finished.pop_all(arrived, std::chrono::milliseconds(50));
+      done += arrived.size();
+      if (progress && !arrived.empty()) progress(done);
+    }
+  }  // joins: the tasks in progress finish
+  if (error) std::rethrow_exception(error);
+  if (stop) {
+    std::vector<std::size_t> rest;
+    finished.pop_all(rest, std::chrono::milliseconds(0));
+    throw SweepInterrupted{static_cast<long>(done + rest.size()), static_cast<long>(n), false};
+  }
+  return results;
+}
 
 }  // namespace quadsim::ensemble

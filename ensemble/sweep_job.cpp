@@ -59,19 +59,30 @@ SweepJob make_sweep_job(config::SweepConfig config) {
   return job;
 }
 
-SummaryRow compute_row(const SweepJob& job, long index) {
+ComputedRow compute_row(const SweepJob& job, long index) {
   const auto start = std::chrono::steady_clock::now();
   const SweepSpec& spec = job.config.spec;
   SweepRun run = expand(spec, index);
+  ComputedRow out;
+  out.index = index;
   SummaryLayout::Row row = job.layout.row();
   try {
-    // The row needs the metrics window's samples only (and the peaks, taken on all).
+    // A run that cannot be kept needs the metrics window's samples only (the peaks are
+    // taken on all); whether a failed one is kept is known after it.
+    const TrajectorySelection& save = spec.save;
+    const bool may_keep = save.mode == TrajectorySelection::Mode::kAll ||
+                          save.mode == TrajectorySelection::Mode::kFailed ||
+                          (save.mode == TrajectorySelection::Mode::kList && save.selects(index, false));
     RunOptions options;
-    keep_metrics_window(run.scenario, options);
-    options.window_only = true;
-    const RunResult result = simulate(run.scenario, options);
+    if (!may_keep) {
+      keep_metrics_window(run.scenario, options);
+      options.window_only = true;
+    }
+    RunResult result = simulate(run.scenario, options);
     for (auto& [name, value] : summarize_run(run.scenario, result)) row.set(name, value);
     row.set("status", result.status.text());
+    if (may_keep && save.selects(index, !result.status.ok()))
+      out.kept = std::make_shared<const KeptRun>(KeptRun{run.scenario, std::move(result)});
   } catch (const std::exception& e) {
     for (auto& [name, value] : summarize_exception()) row.set(name, value);
     row.set("status", std::string("SOLVER_FAILURE: exception: ") + e.what());
@@ -95,7 +106,8 @@ SummaryRow compute_row(const SweepJob& job, long index) {
   }
   for (std::size_t r = 0; r < spec.random.size(); ++r) row.set(spec.random[r].path.name(), run.draws[r]);
   row.set("wall_time_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-  return row.take();
+  out.row = row.take();
+  return out;
 }
 
 RunResult simulate_run(const SweepJob& job, long index, Scenario* scenario) {
@@ -125,6 +137,22 @@ Attributes sweep_file_attributes(const SweepJob& job, bool complete) {
 std::string run_group_name(const SweepJob& job, long index) {
   const int width = static_cast<int>(fmt::format("{}", std::max(0L, job.config.spec.runs() - 1)).size());
   return fmt::format("run_{:0{}}", index, width);
+}
+
+std::filesystem::path kept_runs_folder(const std::filesystem::path& out) {
+  return out.parent_path() / ("." + out.filename().string() + ".kept");
+}
+
+std::filesystem::path kept_run_file(const SweepJob& job, const std::filesystem::path& out, long index) {
+  return kept_runs_folder(out) / (run_group_name(job, index) + ".h5");
+}
+
+void write_kept_run(const SweepJob& job, const std::filesystem::path& out, long index, const KeptRun& run) {
+  std::filesystem::create_directories(kept_runs_folder(out));
+  ResultsFile file = ResultsFile::create(kept_run_file(job, out, index), true);
+  file.set_compression(1);  // read back once, into the final file: fast rather than small
+  write_run(file, run_group_name(job, index), run.scenario, run.result);
+  file.commit();
 }
 
 }  // namespace quadsim::ensemble

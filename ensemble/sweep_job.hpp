@@ -3,6 +3,8 @@
 // table's columns, and the function that turns a run index into a row.
 
 #include <cstdint>
+#include <filesystem>
+#include <memory>
 #include <string>
 
 #include "engine/simulation.hpp"
@@ -23,12 +25,38 @@ struct SweepJob {
 // Builds the columns (docs/results_format.md §7.1) and the fingerprint.
 SweepJob make_sweep_job(config::SweepConfig config);
 
-// Expands, simulates and summarises run `index`. Never throws for a run that fails: an
-// exception inside the run becomes a row with status SOLVER_FAILURE.
-SummaryRow compute_row(const SweepJob& job, long index);
+// A run whose trajectory the sweep keeps (sweep.save_trajectories): the very run that
+// made its row.
+struct KeptRun {
+  Scenario scenario;
+  RunResult result;
+};
 
-// The same run's full result, for the runs whose trajectories are kept.
+struct ComputedRow {
+  long index = 0;
+  SummaryRow row;
+  std::shared_ptr<const KeptRun> kept;  // set when the sweep keeps this run's trajectory
+};
+
+// Expands, simulates and summarises run `index`. A run the sweep cannot keep records its
+// metrics window only (RunOptions::window_only); one it may keep records everything, and
+// comes with its row when kept. Never throws for a run that fails: an exception inside
+// the run becomes a row with status SOLVER_FAILURE.
+ComputedRow compute_row(const SweepJob& job, long index);
+
+// The same run's full result, integrated again: for a kept run whose file is missing (a
+// sweep resumed from a file of an earlier version).
 RunResult simulate_run(const SweepJob& job, long index, Scenario* scenario = nullptr);
+
+// Where kept runs wait for the final file: one results file per run,
+// "<run group name>.h5", in a hidden folder beside the results file (".NAME.kept"),
+// each written (atomically) before its row goes to the partial file, so that a row in
+// the file means its trajectory is on disk; removed once the final file is committed.
+// Under MPI every rank writes the runs it made: the folder must be on a file system they
+// share.
+std::filesystem::path kept_runs_folder(const std::filesystem::path& out);
+std::filesystem::path kept_run_file(const SweepJob& job, const std::filesystem::path& out, long index);
+void write_kept_run(const SweepJob& job, const std::filesystem::path& out, long index, const KeptRun& run);
 
 // The position in SummaryRow::numbers of a numeric column.
 std::size_t number_slot(const SweepJob& job, const std::string& column);

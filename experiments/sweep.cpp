@@ -106,7 +106,7 @@ int main(int argc, char** argv) {
 #ifdef QUADSIM_WITH_MPI
     std::optional<MpiWorkers> mpi_workers;
     if (mpi.size() > 1) {
-      mpi.start(job, threads);
+      mpi.start(job, threads, options.out);
       remote = &mpi_workers.emplace(mpi, options.threads);
     }
 #endif

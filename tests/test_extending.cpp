@@ -343,7 +343,7 @@ TEST_F(Extended, MetricIsInTheRunAttributes) {
   // and a column of a sweep's summary, with the same value: one registry entry, every output.
   const ensemble::SweepJob job =
       ensemble::make_sweep_job(config::load_sweep_config("[scenario]\nt_final = 6.0\n[sweep]\nsamples = 1\n", "<test>", {}));
-  const SummaryRow row = ensemble::compute_row(job, 0);
+  const SummaryRow row = ensemble::compute_row(job, 0).row;
   EXPECT_EQ(row.numbers[job.layout.number_slot("test_peak_tilt_deg")], std::get<double>(it->second));
   EXPECT_EQ(row.numbers[job.layout.number_slot("rms_position_error")],
             std::get<double>(std::find_if(attrs.begin(), attrs.end(), [](const auto& a) {

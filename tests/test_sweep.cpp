@@ -193,6 +193,46 @@ TEST_F(SweepTest, KilledSweepKeepsItsRowsAndResumes) {
     EXPECT_EQ(entry.path().filename().string().find(".killed.h5."), std::string::npos) << entry.path();
 }
 
+// The kept trajectories are the runs that made the rows: written beside the file with
+// their rows (so that a sweep killed with SIGKILL keeps them), copied into the final
+// file, and never integrated again: each kept run's wall time is its row's. Killed and
+// resumed, the file holds the trajectories of an uninterrupted sweep, dataset by dataset.
+TEST_F(SweepTest, KeptTrajectoriesAreTheRowsRunsAndSurviveAKill) {
+  const fs::path s = spec(sweep_spec(6, 40.0, "save_trajectories = \"all\""));
+  const fs::path ref = dir_ / "ref.h5", out = dir_ / "kept.h5";
+  ASSERT_EQ(sweep(s.string() + " --out " + ref.string() + " -q").exit_code, 0);
+  const SummaryTableReader reference(ref);
+  ASSERT_EQ(reference.rows(), 54u);
+  const auto wall = reference.numbers("integration_wall_time_s");
+  for (std::size_t i = 0; i < reference.rows(); i += 17) {
+    const std::string group = "/runs/run_" + fmt::format("{:02d}", i);
+    EXPECT_EQ(read_double_attribute(ref, group, "wall_time_s"), wall[i]) << group << ": integrated again";
+  }
+  EXPECT_FALSE(fs::exists(dir_ / ".ref.h5.kept")) << "the kept files are removed with the final commit";
+
+  const pid_t pid = spawn_sweep({s.string(), "--out", out.string(), "-q"}, dir_ / "log.txt");
+  wait_for_rows(out, 15, pid);
+  ::kill(pid, SIGKILL);
+  EXPECT_EQ(wait_for(pid), 128 + SIGKILL);
+  const SummaryTableReader partial(out);
+  ASSERT_LT(partial.rows(), 54u) << "the sweep ended before it was killed";
+  for (const double i : partial.numbers("index"))  // every row in the file has its run on disk
+    EXPECT_TRUE(fs::exists(dir_ / ".kept.h5.kept" / fmt::format("run_{:02d}.h5", static_cast<long>(i)))) << i;
+  const ProgramOutput o = sweep(s.string() + " --out " + out.string() + " --resume");
+  ASSERT_EQ(o.exit_code, 0) << o.text;
+  EXPECT_EQ(o.text.find("integrated again"), std::string::npos) << o.text;
+  EXPECT_NE(o.text.find("/runs: 54 trajectories"), std::string::npos) << o.text;
+  expect_same_table(ref, out);
+  for (const std::size_t i : {std::size_t{0}, std::size_t{29}, std::size_t{53}}) {
+    const std::string name = fmt::format("run_{:02d}", i);
+    const RunResult a = read_run(ref, name), b = read_run(out, name);
+    EXPECT_EQ(a.t, b.t) << name;
+    EXPECT_EQ(a.state.data, b.state.data) << name;
+    EXPECT_EQ(a.control.data, b.control.data) << name;
+    EXPECT_EQ(a.stats.steps, b.stats.steps) << name;
+  }
+}
+
 TEST_F(SweepTest, SigintAndSigtermStopAfterFlushing) {
   // Runs long enough that the sweep is still running when the signal comes, even on a
   // fast machine (as in KilledSweepKeepsItsRowsAndResumes).

@@ -141,7 +141,7 @@ MpiSession::~MpiSession() {
   if (initialized_) MPI_Finalize();
 }
 
-void MpiSession::start(const ensemble::SweepJob& job, int threads_option) {
+void MpiSession::start(const ensemble::SweepJob& job, int threads_option, const std::filesystem::path& out) {
   if (size_ <= 1) return;
   int go[2] = {1, threads_option};
   MPI_Bcast(go, 2, MPI_INT, 0, MPI_COMM_WORLD);
@@ -153,6 +153,9 @@ void MpiSession::start(const ensemble::SweepJob& job, int threads_option) {
   std::uint64_t n = job.config.overrides.size();
   MPI_Bcast(&n, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
   for (std::string o : job.config.overrides) broadcast_string(o, 0);
+  // Where the ranks write the runs whose trajectories the sweep keeps (beside --out).
+  std::string out_path = std::filesystem::absolute(out).string();
+  broadcast_string(out_path, 0);
   started_ = true;
 }
 
@@ -173,6 +176,8 @@ int MpiSession::serve_rank() {
   MPI_Bcast(&n, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
   std::vector<std::string> overrides(n);
   for (std::string& o : overrides) broadcast_string(o, 0);
+  std::string out_path;
+  broadcast_string(out_path, 0);
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   const int threads = go[1] > 0 ? go[1] : std::max(1, cores / node_ranks_);
 
@@ -186,13 +191,22 @@ int MpiSession::serve_rank() {
 
   BatchQueue queue;
   ensemble::RowQueue rows;
-  std::atomic<int> running{threads};
-  std::vector<std::thread> pool;
-  for (int k = 0; k < threads; ++k)
-    pool.emplace_back([&] {
-      while (auto i = queue.take()) rows.push(ensemble::compute_row(job, *i));
-      --running;
-    });
+  // The pool of every many-run computation (ensemble/runner.hpp), fed by rank 0's batches.
+  std::atomic<int> running{0};
+  ensemble::WorkerPool pool(
+      threads, [&queue] { return queue.take(); },
+      [&](long i) {
+        ++running;
+        rows.push(ensemble::compute_row(job, i));
+        --running;
+      });
+  // A kept run's file before its row goes to rank 0 (this thread is the rank's only user
+  // of HDF5).
+  const auto send = [&](const ensemble::ComputedRow& r) {
+    if (r.kept) ensemble::write_kept_run(job, out_path, r.index, *r.kept);
+    const std::vector<char> bytes = serialize(r.row);
+    MPI_Send(bytes.data(), static_cast<int>(bytes.size()), MPI_CHAR, 0, kTagRow, MPI_COMM_WORLD);
+  };
 
   bool outstanding = false, no_more = false;
   const auto request = [&] {
@@ -201,14 +215,11 @@ int MpiSession::serve_rank() {
     outstanding = true;
   };
   request();
-  std::vector<SummaryRow> done;
+  std::vector<ensemble::ComputedRow> done;
   while (true) {
     done.clear();
     rows.pop_all(done, std::chrono::milliseconds(1));
-    for (const SummaryRow& r : done) {
-      const std::vector<char> bytes = serialize(r);
-      MPI_Send(bytes.data(), static_cast<int>(bytes.size()), MPI_CHAR, 0, kTagRow, MPI_COMM_WORLD);
-    }
+    for (const ensemble::ComputedRow& r : done) send(r);
     int arrived = 0;
     MPI_Status status;
     MPI_Iprobe(0, kTagBatch, MPI_COMM_WORLD, &arrived, &status);
@@ -227,17 +238,15 @@ int MpiSession::serve_rank() {
     }
     // Ask for more while the threads still have work, so that they never wait for it.
     if (!no_more && !outstanding && queue.size() < static_cast<std::size_t>(threads)) request();
-    if (no_more && running == 0) {
+    if (no_more && queue.size() == 0 && running == 0) {
+      pool.join();  // the threads have seen the queue closed
       done.clear();
       rows.pop_all(done, std::chrono::milliseconds(0));
-      for (const SummaryRow& r : done) {
-        const std::vector<char> bytes = serialize(r);
-        MPI_Send(bytes.data(), static_cast<int>(bytes.size()), MPI_CHAR, 0, kTagRow, MPI_COMM_WORLD);
-      }
+      for (const ensemble::ComputedRow& r : done) send(r);
       break;
     }
   }
-  for (auto& t : pool) t.join();
+  pool.join();
   int bye = threads;
   MPI_Send(&bye, 1, MPI_INT, 0, kTagFinished, MPI_COMM_WORLD);
   return kExitOk;
@@ -254,7 +263,7 @@ int MpiWorkers::threads() const {
   return n;
 }
 
-bool MpiWorkers::poll(ensemble::WorkQueue& work, std::vector<SummaryRow>& rows) {
+bool MpiWorkers::poll(ensemble::WorkQueue& work, std::vector<ensemble::ComputedRow>& rows) {
   bool any = false;
   while (true) {
     int arrived = 0;
@@ -278,7 +287,7 @@ bool MpiWorkers::poll(ensemble::WorkQueue& work, std::vector<SummaryRow>& rows) 
       MPI_Get_count(&status, MPI_CHAR, &n);
       std::vector<char> bytes(static_cast<std::size_t>(n));
       MPI_Recv(bytes.data(), n, MPI_CHAR, from, kTagRow, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
-      rows.push_back(deserialize(bytes));
+      rows.push_back({0, deserialize(bytes), nullptr});  // its kept run, if any, is on disk already
     } else if (status.MPI_TAG == kTagFinished) {
       int t = 0;
       MPI_Recv(&t, 1, MPI_INT, from, kTagFinished, MPI_COMM_WORLD, MPI_STATUS_IGNORE);

@@ -3,6 +3,7 @@
 // computes runs on its own threads, hands out the others in batches to the ranks that
 // ask for work, and alone writes the file. Built when CMake finds MPI.
 
+#include <filesystem>
 #include <map>
 #include <vector>
 
@@ -25,7 +26,7 @@ class MpiSession {
   int ranks_on_this_node() const { return node_ranks_; }
 
   // Rank 0: sends the specification to the other ranks (they start working).
-  void start(const ensemble::SweepJob& job, int threads_option);
+  void start(const ensemble::SweepJob& job, int threads_option, const std::filesystem::path& out);
   // Rank 0, when the sweep ends without start() (bad input): the other ranks exit with
   // this code too.
   void cancel(int exit_code);
@@ -46,7 +47,7 @@ class MpiWorkers final : public ensemble::RemoteWorkers {
  public:
   MpiWorkers(const MpiSession& session, int local_threads);
   int threads() const override;
-  bool poll(ensemble::WorkQueue& work, std::vector<SummaryRow>& rows) override;
+  bool poll(ensemble::WorkQueue& work, std::vector<ensemble::ComputedRow>& rows) override;
   bool finished() const override;
   [[noreturn]] void abort(int exit_code) override;
 
