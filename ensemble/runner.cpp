@@ -130,6 +130,33 @@ WorkerPool::WorkerPool(const SweepJob& job, WorkQueue& work, RowQueue& rows, int
     : WorkerPool(
           threads, [&work] { return work.take(); }, [&job, &rows](long index) { rows.push(compute_row(job, index)); }) {}
 
+void for_each_index(std::size_t n, int threads, const std::function<void(std::size_t)>& task) {
+  std::atomic<long> next{0};
+  std::atomic<bool> failed{false};
+  std::mutex error_mutex;
+  std::exception_ptr error;
+  {
+    WorkerPool pool(
+        std::max(1, std::min<int>(threads, static_cast<int>(std::max<std::size_t>(n, 1)))),
+        [&]() -> std::optional<long> {
+          const long i = next.fetch_add(1);
+          if (failed || i >= static_cast<long>(n)) return std::nullopt;
+          return i;
+        },
+        [&](long i) {
+          try {
+            task(static_cast<std::size_t>(i));
+          } catch (...) {
+            const std::lock_guard lock(error_mutex);
+            if (!error) error = std::current_exception();
+            failed = true;
+          }
+        });
+    pool.join();  // every index taken (the destructor would stop the pool first)
+  }
+  if (error) std::rethrow_exception(error);
+}
+
 WorkerPool::~WorkerPool() {
   // Left early (an exception): no run is started any more. After a complete sweep the
   // queue is empty and stopping changes nothing.

@@ -96,6 +96,10 @@ class WorkerPool {
   std::atomic<int> active_{0};
 };
 
+// task(0) .. task(n - 1) on `threads` threads of the pool, each task independent; the
+// first exception is rethrown after every thread has finished (no task starts after it).
+void for_each_index(std::size_t n, int threads, const std::function<void(std::size_t)>& task);
+
 // Runs task(0) .. task(n - 1) on `threads` threads of the pool and returns the results in
 // index order. A task's exception is rethrown (the first, after every thread has
 // finished). stop_requested, polled every 50 ms, stops the pool (the tasks in progress

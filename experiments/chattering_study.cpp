@@ -31,6 +31,7 @@
 
 #include "analysis/chattering_study.hpp"
 #include "config/toml.hpp"
+#include "ensemble/runner.hpp"
 #include "experiments/common/options.hpp"
 #include "experiments/common/plotting.hpp"
 #include "experiments/common/reporting.hpp"
@@ -43,28 +44,10 @@ using namespace quadsim::chattering;
 
 namespace {
 
-// Runs task(i) for i < n on `threads` threads (the calling one included), each task
-// independent; the first exception is rethrown after all threads have finished.
+// The study's runs on the pool of every many-run computation (ensemble/runner.hpp).
 template <class Task>
 void parallel_for(std::size_t n, unsigned threads, Task&& task) {
-  std::atomic<std::size_t> next{0};
-  std::exception_ptr error;
-  std::mutex error_mutex;
-  const auto worker = [&] {
-    for (std::size_t i; (i = next++) < n;) {
-      try {
-        task(i);
-      } catch (...) {
-        const std::lock_guard lock(error_mutex);
-        if (!error) error = std::current_exception();
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (unsigned k = 1; k < std::min<std::size_t>(threads, n); ++k) pool.emplace_back(worker);
-  worker();
-  for (auto& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
+  ensemble::for_each_index(n, static_cast<int>(threads), task);
 }
 
 // One line per finished run on stderr, in completion order.

@@ -17,6 +17,8 @@
 // The configuration's integrator.name, rtol, atol and h are replaced run by run; its
 // other integrator keys (max_steps, h_max, ...) apply to every run.
 #include <CLI/CLI.hpp>
+
+#include <mutex>
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -31,6 +33,7 @@
 #include <vector>
 
 #include "config/toml.hpp"
+#include "ensemble/runner.hpp"
 #include "experiments/common/options.hpp"
 #include "experiments/common/plotting.hpp"
 #include "experiments/common/progress.hpp"
@@ -103,7 +106,7 @@ void print_row(const Summary& s, bool event) {
 }
 
 void print_legend(const Summary& reference, bool event) {
-  const Setting& rs = reference.setting;
+  const study::Setting& rs = reference.setting;
   const auto& aw = reference.accuracy_window;
   const auto& cw = reference.chattering_window;
   fmt::print(
@@ -122,7 +125,7 @@ void print_legend(const Summary& reference, bool event) {
 
 // ---- command line -----------------------------------------------------------------
 
-std::vector<Setting> sweep_settings(const std::vector<std::string>& integrators, const std::vector<double>& rtols,
+std::vector<study::Setting> sweep_settings(const std::vector<std::string>& integrators, const std::vector<double>& rtols,
                                     const std::vector<double>& rk4_steps, double t_final) {
   if (integrators.empty()) throw ConfigError("--integrators: expected at least one integrator");
   for (const auto& name : integrators)
@@ -137,7 +140,7 @@ std::vector<Setting> sweep_settings(const std::vector<std::string>& integrators,
       throw ConfigError(
           fmt::format("--rk4-steps {}: expected a finite step with 0 < h < scenario.t_final = {:g} s", h, t_final));
 
-  std::vector<Setting> settings;
+  std::vector<study::Setting> settings;
   for (const auto& name : integrators) {
     if (!integrator_info(name).adaptive) {
       if (rk4_steps.empty()) throw ConfigError("--rk4-steps: expected at least one step for " + name);
@@ -156,7 +159,7 @@ std::vector<Setting> sweep_settings(const std::vector<std::string>& integrators,
   return settings;
 }
 
-Scenario with_setting(Scenario scenario, const Setting& s) {
+Scenario with_setting(Scenario scenario, const study::Setting& s) {
   scenario.integrator = s.integrator;
   if (!integrator_info(s.integrator).adaptive) {
     scenario.integrator_options.h = s.h;
@@ -182,6 +185,7 @@ int main(int argc, char** argv) {
   for (const IntegratorInfo& info : integrator_registry()) integrators.emplace_back(info.name);
   std::vector<double> rtols = kDefaultRtols, rk4_steps = kDefaultRk4Steps;
   double reference_rtol = kReferenceRtol;
+  int threads = 1;
   OptionTexts texts;
   texts.set = "override one key for every run, e.g. --set controller.epsilon=0.05 (repeatable)";
   texts.out = "results file (default results/integrator_study.h5; missing folders are created)";
@@ -196,17 +200,20 @@ int main(int argc, char** argv) {
       ->delimiter(',');
   app.add_option("--reference-rtol", reference_rtol,
                  "rtol of the cvode_bdf reference run, atol = rtol * 1e-2 (default 1e-12, docs/model.md §10)");
+  app.add_option("--threads", threads,
+                 "runs at once (default 1: each run's wall time, part of the cost it reports, measured alone)")
+      ->check(CLI::PositiveNumber);
   add_common_options(app, common, kOut | kFigures | kOverwrite | kCompression | kNoPlots, texts);
   return run_main(app, argc, argv, "integrator_study", [&] {
     const config::LoadedConfig base = config::load_config(common.config_file(), common.overrides);
-    const std::vector<Setting> settings = sweep_settings(integrators, rtols, rk4_steps, base.scenario.t_final);
+    const std::vector<study::Setting> settings = sweep_settings(integrators, rtols, rk4_steps, base.scenario.t_final);
     if (!(std::isfinite(reference_rtol) && reference_rtol > 0.0 && reference_rtol < 1.0))
       throw ConfigError(fmt::format("--reference-rtol {}: expected a finite tolerance with 0 < rtol < 1", reference_rtol));
-    const Setting ref_setting{"cvode_bdf", reference_rtol, reference_rtol * kAtolPerRtol, kNaN, true};
+    const study::Setting ref_setting{"cvode_bdf", reference_rtol, reference_rtol * kAtolPerRtol, kNaN, true};
     // Every run of the sweep (steps recorded) is checked before the first one.
-    std::vector<Setting> all_settings = settings;
+    std::vector<study::Setting> all_settings = settings;
     all_settings.push_back(ref_setting);
-    for (const Setting& setting : all_settings) {
+    for (const study::Setting& setting : all_settings) {
       const Scenario sc = with_setting(base.scenario, setting);
       validate(sc);
       check_output_size(sc, /*record_steps=*/true);
@@ -247,9 +254,25 @@ int main(int argc, char** argv) {
 
     std::vector<Summary> summaries;
     std::vector<RunResult> runs;  // kept for the verdict without their accepted-step recordings
-    for (const Setting& setting : settings) {
+    // With --threads > 1 the runs go at once on the pool of every many-run computation
+    // (ensemble/runner.hpp), then are summarised and written in order; one at a time (the
+    // default) each wall time is measured alone.
+    std::vector<RunResult> computed;
+    if (threads > 1) {
+      computed.resize(settings.size());
+      std::mutex print;
+      std::size_t finished = 0;
+      ensemble::for_each_index(settings.size(), threads, [&](std::size_t i) {
+        computed[i] = simulate(with_setting(base.scenario, settings[i]), RunOptions{.record_steps = true});
+        const std::lock_guard lock(print);
+        fmt::print(stderr, "[{}/{}] {}: {}\n", ++finished, settings.size(), run_name(settings[i]),
+                   computed[i].status.text());
+      });
+    }
+    for (std::size_t k = 0; k < settings.size(); ++k) {
+      const study::Setting& setting = settings[k];
       const Scenario sc = with_setting(base.scenario, setting);
-      RunResult run = run_with_progress(run_name(setting), sc);
+      RunResult run = threads > 1 ? std::move(computed[k]) : run_with_progress(run_name(setting), sc);
       summaries.push_back(summarize(setting, sc, run, &ref_run, &ref));
       print_row(summaries.back(), event);
       Attributes attrs = ensemble::run_attributes(sc, run);

@@ -5,8 +5,11 @@
 #include <fmt/format.h>
 
 #include <iostream>
+#include <mutex>
+#include <thread>
 
 #include "config/toml.hpp"
+#include "ensemble/runner.hpp"
 #include "experiments/common/options.hpp"
 #include "experiments/common/plotting.hpp"
 #include "experiments/common/progress.hpp"
@@ -69,12 +72,16 @@ int main(int argc, char** argv) {
   CommonOptions common;
   common.out = "results/paper.h5";
   bool no_event_run = false;
+  int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   OptionTexts texts;
   texts.config = "TOML configuration applied to every run (default: the paper scenario)";
   texts.set = "override one key for every run, e.g. --set integrator.rtol=1e-8 (repeatable)";
   texts.out = "results file (default results/paper.h5; missing folders are created)";
   add_common_options(app, common,
                      kConfigFile | kSet | kOut | kFigures | kOverwrite | kCompression | kNoPlots, texts);
+  app.add_option("--threads", threads, "runs at once (default: the available cores; 1: one after the other, with a "
+                                       "progress line on a terminal)")
+      ->check(CLI::PositiveNumber);
   app.add_flag("--no-event-run", no_event_run,
                "skip the extra run of the ideal sign controller in event mode (nominal_sign_event)");
   return run_main(app, argc, argv, "paper_reproduction", [&] {
@@ -102,26 +109,42 @@ int main(int argc, char** argv) {
     }
 
     bool all_ok = true;
-    const bool show_progress = progress_wanted(false);
-    for (std::size_t i = 0; i < runs.size(); ++i) {
-      auto& r = runs[i];
-      const std::string label = fmt::format("[{}/{}] {}", i + 1, runs.size(), r.name);
-      // On a terminal the progress line shows the run while it goes; elsewhere (a log)
-      // its name comes first, so that a long run is seen to be under way.
-      if (!show_progress) {
-        fmt::print("{} ... ", label);
+    if (threads == 1) {
+      const bool show_progress = progress_wanted(false);
+      for (std::size_t i = 0; i < runs.size(); ++i) {
+        auto& r = runs[i];
+        const std::string label = fmt::format("[{}/{}] {}", i + 1, runs.size(), r.name);
+        // On a terminal the progress line shows the run while it goes; elsewhere (a log)
+        // its name comes first, so that a long run is seen to be under way.
+        if (!show_progress) {
+          fmt::print("{} ... ", label);
+          std::fflush(stdout);
+        }
+        {
+          ProgressLine progress(label, r.scenario.t_final, show_progress);
+          // Accepted steps recorded: the control zoom is drawn from them, not the 0.01 s grid.
+          r.result = simulate(r.scenario, RunOptions{.record_steps = true, .progress = progress.clock()});
+        }
+        fmt::print("{}{} ({} steps, {:.2f} s)\n", show_progress ? label + " ... " : std::string(),
+                   r.result.status.text(), r.result.stats.steps, r.result.stats.wall_time_s);
+        for (const std::string& w : r.result.warnings) fmt::print("  warning: {}\n", w);
+      }
+    } else {
+      // The runs at once on the pool of every many-run computation (ensemble/runner.hpp),
+      // each line as its run finishes; the file and the table keep the runs' order.
+      std::mutex print;
+      std::size_t finished = 0;
+      ensemble::for_each_index(runs.size(), threads, [&](std::size_t i) {
+        auto& r = runs[i];
+        r.result = simulate(r.scenario, RunOptions{.record_steps = true});
+        const std::lock_guard lock(print);
+        fmt::print("[{}/{}] {} ... {} ({} steps, {:.2f} s)\n", ++finished, runs.size(), r.name, r.result.status.text(),
+                   r.result.stats.steps, r.result.stats.wall_time_s);
+        for (const std::string& w : r.result.warnings) fmt::print("  warning: {}\n", w);
         std::fflush(stdout);
-      }
-      {
-        ProgressLine progress(label, r.scenario.t_final, show_progress);
-        // Accepted steps recorded: the control zoom is drawn from them, not the 0.01 s grid.
-        r.result = simulate(r.scenario, RunOptions{.record_steps = true, .progress = progress.clock()});
-      }
-      fmt::print("{}{} ({} steps, {:.2f} s)\n", show_progress ? label + " ... " : std::string(), r.result.status.text(),
-                 r.result.stats.steps, r.result.stats.wall_time_s);
-      for (const std::string& w : r.result.warnings) fmt::print("  warning: {}\n", w);
-      all_ok = all_ok && r.result.status.ok();
+      });
     }
+    for (const auto& r : runs) all_ok = all_ok && r.result.status.ok();
 
     ResultsFile results = create_results(out, common.overwrite);
     results.set_compression(common.compression);
