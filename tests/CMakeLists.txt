@@ -24,6 +24,7 @@ if(MPI_CXX_FOUND AND MPIEXEC_EXECUTABLE)
   add_executable(sweep_mpi_test sweep_mpi_test.cpp)
   target_link_libraries(sweep_mpi_test PRIVATE quadsim::cli GTest::gtest_main ${QUADSIM_FMT})
   target_compile_definitions(sweep_mpi_test PRIVATE QUADSIM_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
+    QUADSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     QUADSIM_MPIEXEC="${MPIEXEC_EXECUTABLE}" QUADSIM_MPIEXEC_NUMPROC_FLAG="${MPIEXEC_NUMPROC_FLAG}")
   add_dependencies(sweep_mpi_test sweep)
   # Under AddressSanitizer, no leak reports: Open MPI's components, unloaded at exit,

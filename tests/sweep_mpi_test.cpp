@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include "io/run_schema.hpp"
 #include "run_binary.hpp"
 #include "sweep_test_support.hpp"
 
@@ -52,6 +53,25 @@ TEST_F(SweepMpiTest, TwoRanksGiveTheSameTableAsOneThread) {
   EXPECT_NE(text.find("+ 1 on other ranks"), std::string::npos) << text;
   expect_same_table(one, two);
   EXPECT_EQ(read_group_members(two, "/runs"), (std::vector<std::string>{"run_01", "run_40"}));
+}
+
+// A study specification (the paper reproduction, experiments/configs/paper_study.toml)
+// on two ranks: the same table and kept runs as on one thread; the kept runs were
+// written by the ranks that made them.
+TEST_F(SweepMpiTest, TheStudySpecificationOnTwoRanks) {
+  const fs::path study = fs::path(QUADSIM_SOURCE_DIR) / "experiments/configs/paper_study.toml";
+  const fs::path one = dir_ / "one.h5", two = dir_ / "two.h5";
+  const ProgramOutput a =
+      run_binary("sweep", study.string() + " --set scenario.t_final=3 --out " + one.string() + " --threads 1 -q");
+  ASSERT_EQ(a.exit_code, 0) << a.text;
+  const std::string cmd =
+      mpirun(2) + study.string() + " --set scenario.t_final=3 --out " + two.string() + " --threads 1 2>&1";
+  const std::string text = output_of(cmd);
+  EXPECT_NE(text.find("+ 1 on other ranks"), std::string::npos) << text;
+  expect_same_table(one, two);
+  EXPECT_EQ(read_group_members(two, "/runs").size(), 5u);
+  EXPECT_EQ(read_run(one, "run_4").state.data, read_run(two, "run_4").state.data);
+  EXPECT_FALSE(fs::exists(dir_ / ".two.h5.kept"));
 }
 
 TEST_F(SweepMpiTest, BadSpecificationEndsEveryRankWithExitTwo) {

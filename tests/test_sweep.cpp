@@ -233,6 +233,55 @@ TEST_F(SweepTest, KeptTrajectoriesAreTheRowsRunsAndSurviveAKill) {
   }
 }
 
+// The paper reproduction as a study specification (experiments/configs/paper_study.toml)
+// through the sweep: on 1 and 2 threads the same table, whose metric columns are
+// paper_reproduction's run attributes value for value, and whose kept runs are its runs
+// (the same datasets); killed with SIGKILL and resumed, the same table again.
+TEST_F(SweepTest, ThePaperStudySpecificationIsThePaperReproduction) {
+  const fs::path study = fs::path(QUADSIM_SOURCE_DIR) / "experiments/configs/paper_study.toml";
+  const fs::path paper = dir_ / "paper.h5", one = dir_ / "one.h5", two = dir_ / "two.h5";
+  const std::string shorter = " --set scenario.t_final=4";
+  ASSERT_EQ(run_binary("paper_reproduction", shorter + " --no-plots --out " + paper.string()).exit_code, 0);
+  ASSERT_EQ(sweep(study.string() + shorter + " --threads 1 -q --out " + one.string()).exit_code, 0);
+  ASSERT_EQ(sweep(study.string() + shorter + " --threads 2 -q --out " + two.string()).exit_code, 0);
+  expect_same_table(one, two);
+  const SummaryTableReader table(one);
+  const auto variant = table.strings("variant");
+  ASSERT_EQ(variant, (std::vector<std::string>{"nominal", "adaptive", "adaptive_offset", "adaptive_integral",
+                                               "nominal_sign_event"}));
+  int compared = 0;
+  for (std::size_t r = 0; r < variant.size(); ++r) {
+    const std::string group = "/runs/" + variant[r];
+    for (const std::string& column : table.column_names()) {
+      if (!Hdf5Reader(paper).has_attribute(group, "metrics." + column)) continue;
+      EXPECT_TRUE(same_number(table.numbers(column)[r], read_double_attribute(paper, group, "metrics." + column)))
+          << variant[r] << " " << column;
+      ++compared;
+    }
+    EXPECT_EQ(table.numbers("steps")[r], static_cast<double>(read_long_attribute(paper, group, "steps"))) << variant[r];
+    const RunResult kept = read_run(one, fmt::format("run_{}", r)), theirs = read_run(paper, variant[r]);
+    EXPECT_EQ(kept.t, theirs.t) << variant[r];
+    EXPECT_EQ(kept.state.data, theirs.state.data) << variant[r];
+    EXPECT_EQ(kept.control.data, theirs.control.data) << variant[r];
+  }
+  EXPECT_GE(compared, 5 * 20);
+
+  // Long runs (100 s), so that the sweep is killed with rows still to come.
+  const std::string longer = " --set scenario.t_final=100";
+  const fs::path ref = dir_ / "ref.h5", killed = dir_ / "killed.h5";
+  ASSERT_EQ(sweep(study.string() + longer + " --threads 1 -q --out " + ref.string()).exit_code, 0);
+  const pid_t pid = spawn_sweep({study.string(), "--set", "scenario.t_final=100", "--threads", "1", "--out",
+                                 killed.string(), "-q"},
+                                dir_ / "log.txt");
+  wait_for_rows(killed, 1, pid);
+  ::kill(pid, SIGKILL);
+  EXPECT_EQ(wait_for(pid), 128 + SIGKILL);
+  EXPECT_LT(rows_in(killed), 5u) << "the sweep ended before it was killed";
+  ASSERT_EQ(sweep(study.string() + longer + " --threads 2 --resume -q --out " + killed.string()).exit_code, 0);
+  expect_same_table(ref, killed);
+  EXPECT_EQ(read_run(ref, "run_4").state.data, read_run(killed, "run_4").state.data);
+}
+
 TEST_F(SweepTest, SigintAndSigtermStopAfterFlushing) {
   // Runs long enough that the sweep is still running when the signal comes, even on a
   // fast machine (as in KilledSweepKeepsItsRowsAndResumes).
