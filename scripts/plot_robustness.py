@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Figures and tables of a robustness sweep (docs/sweeps.md §7).
+"""Figures and tables of a robustness sweep (docs/sweeps.md §8).
 
 Reads the summary table of a sweep with a `variant` axis (the controllers) and a
 `scenario.disturbance_amplitude` grid axis, and draws
