@@ -19,4 +19,5 @@ export ASAN_OPTIONS="halt_on_error=1:detect_leaks=1:strict_string_checks=1:detec
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
 export LSAN_OPTIONS="suppressions=$root/tests/lsan_suppressions.txt:print_suppressions=0"
 cd "$root/build-sanitize"
-ctest --output-on-failure -j"$jobs"
+# The Slurm test checks the deployment (daemons, sbatch, mpirun), not our memory: not here.
+ctest --output-on-failure -j"$jobs" -LE slurm

@@ -61,6 +61,18 @@ if(DEFINED Python_EXECUTABLE)
   set_tests_properties(Bench.PeerModelAgreement PROPERTIES TIMEOUT 300)
 endif()
 
+# The cluster path under a real Slurm (tests/slurm_test.py on a one-host cluster of
+# scripts/slurm_local.sh), with the MPI build of sweep: skipped, with the reason, where
+# Slurm cannot start (exit 77). Not under the sanitizers (scripts/sanitize.sh: -LE slurm):
+# it checks the deployment, in about 80 s.
+if(DEFINED Python_EXECUTABLE AND MPI_CXX_FOUND AND MPIEXEC_EXECUTABLE)
+  add_test(NAME Slurm.SweepSbatchWithTwoTasksAndATimeLimit
+    COMMAND ${Python_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/slurm_test.py $<TARGET_FILE_DIR:sweep>
+            ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/slurm_test)
+  set_tests_properties(Slurm.SweepSbatchWithTwoTasksAndATimeLimit PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1200
+                       LABELS slurm)
+endif()
+
 # The plot-script lookup of installed binaries (experiments/common/plotting.hpp).
 target_compile_definitions(test_plotting PRIVATE QUADSIM_INSTALLED_SCRIPTS="${QUADSIM_SCRIPTS_FROM_BIN}")
 
