@@ -19,6 +19,7 @@
 #include "engine/simulation.hpp"
 #include "experiments/common/allocator.hpp"
 #include "experiments/common/reporting.hpp"
+#include "integrators/registry.hpp"
 #include "io/hdf5_file.hpp"
 #include "io/run_schema.hpp"
 
@@ -71,6 +72,45 @@ void BM_ClosedLoopRhsAlongRun(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_ClosedLoopRhsAlongRun);
+
+// The paper run's own right-hand sides (rk45, rtol 1e-6): every (t, x) the integrator
+// evaluated, recorded once, then evaluated again in that order per iteration. Its time
+// is "the RHS evaluations' cost" of one run, which a sweep's CPU time per run is set
+// against (bench/sweep_throughput.py): the inputs the integrator gives, not a fixed
+// state (BM_ClosedLoopRhs) or the output samples (BM_ClosedLoopRhsAlongRun).
+void BM_PaperRunRhsEvaluations(benchmark::State& state) {
+  Scenario sc = paper_scenario(ReachingLaw::kNominal);
+  sc.integrator = "rk45";
+  const ClosedLoop loop(sc);
+  struct Recording final : OdeSystem {
+    const ClosedLoop& loop;
+    mutable std::vector<double> t;
+    mutable std::vector<std::vector<double>> x;
+    explicit Recording(const ClosedLoop& l) : loop(l) {}
+    std::size_t dimension() const override { return loop.dimension(); }
+    void rhs(double ti, std::span<const double> xi, std::span<double> dxdt) const override {
+      t.push_back(ti);
+      x.emplace_back(xi.begin(), xi.end());
+      loop.rhs(ti, xi, dxdt);
+    }
+  } recording(loop);
+  IntegratorOptions options = sc.integrator_options;
+  options.max_steps = step_budget(sc);
+  const auto integrator = make_integrator("rk45", options);
+  integrator->integrate(recording, 0.0, loop.initial_state(), sc.t_final, output_grid(sc.t_final, sc.output_dt));
+  std::vector<double> dx(loop.dimension());
+  for (auto _ : state) {
+    for (std::size_t i = 0; i < recording.t.size(); ++i) {
+      loop.rhs(recording.t[i], recording.x[i], dx);
+      benchmark::DoNotOptimize(dx.data());
+    }
+  }
+  state.counters["rhs_evals"] = static_cast<double>(recording.t.size());
+  state.counters["ns_per_eval"] = benchmark::Counter(static_cast<double>(recording.t.size()),
+                                                     benchmark::Counter::kIsIterationInvariantRate |
+                                                         benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_PaperRunRhsEvaluations)->Unit(benchmark::kMillisecond);
 
 // One full simulate() per iteration; the run's cost statistics as counters.
 void time_runs(benchmark::State& state, const Scenario& sc) {

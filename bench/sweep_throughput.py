@@ -10,8 +10,15 @@ all of them. On a machine whose other users take most of the cores, the wall-clo
 measure the share the scheduler grants, not the sweep; the CPU time per run does not
 depend on it, and a pool that scales keeps it constant from 1 to 2 workers.
 
+Each repeat also times the right-hand sides of one paper run (quadsim_bench's
+BM_PaperRunRhsEvaluations: the 25,094 (t, x) the integrator evaluates, evaluated again
+in turn), with the sweeps, so that the CPU time per run is set against its RHS
+evaluations' cost measured under the same load. Where the rest goes:
+bench/sweep_breakdown.py.
+
 Usage: sweep_throughput.py [--bin build/bin] [--runs 300] [--repeats 5] [--no-mpi]
 """
+import json
 import argparse
 import os
 import pathlib
@@ -22,6 +29,9 @@ import statistics
 import subprocess
 import sys
 import tempfile
+
+import h5py
+import numpy as np
 
 PAPER_SWEEP = """[integrator]
 name = "rk45"
@@ -70,10 +80,20 @@ def main():
                 modes[f"{n} MPI rank{'s' if n > 1 else ''}"] = [mpirun, *extra, "-np", str(n), sweep, str(spec), "--out",
                                                                out, "--overwrite", "--threads", "1"]
         results = {m: [] for m in modes}
+        rhs_ns = []
+        bench = pathlib.Path(args.bin) / "quadsim_bench"
         for r in range(args.repeats):
             for m, cmd in modes.items():
                 results[m].append(one(cmd, args.runs))
                 print(f"repeat {r + 1}: {m}: {results[m][-1][0]:.1f} runs/s", file=sys.stderr)
+            if bench.exists():
+                b = subprocess.run([str(bench), "--benchmark_filter=BM_PaperRunRhsEvaluations$",
+                                    "--benchmark_min_time=0.5", "--benchmark_format=json"],
+                                   capture_output=True, text=True, check=True)
+                run_rhs = json.loads(b.stdout)["benchmarks"][0]
+                rhs_ns.append(run_rhs["cpu_time"] * 1e6 / run_rhs["rhs_evals"])  # ms per run -> ns per evaluation
+        with h5py.File(out, "r") as f:
+            rhs_evals = float(np.median(f["sweep/rhs_evals"][()]))
     med = {m: statistics.median(v[0] for v in vals) for m, vals in results.items()}
     print(f"sweep of {args.runs} paper-scenario runs (rk45, rtol 1e-6), medians of {args.repeats}:")
     for m, vals in results.items():
@@ -87,6 +107,12 @@ def main():
     if "2 MPI ranks" in med:
         print(f"  2 MPI ranks / 1 MPI rank: {med['2 MPI ranks'] / med['1 MPI rank']:.2f}x wall clock; "
               f"CPU per run {cpu['2 MPI ranks'] / cpu['1 MPI rank']:.3f}x")
+    if rhs_ns:
+        ns = statistics.median(rhs_ns)
+        rhs_ms = rhs_evals * ns * 1e-6
+        cpu2 = cpu["2 threads"]
+        print(f"  a run's RHS evaluations: {rhs_evals:.0f} at {ns:.1f} ns (median of {len(rhs_ns)}): {rhs_ms:.2f} ms; "
+              f"CPU per run (2 threads) / its RHS evaluations' cost: {cpu2 * 1e3 / rhs_ms:.3f}")
     load = os.getloadavg()[0]
     print(f"  load average at the end: {load:.1f} on {os.cpu_count()} cores")
 

@@ -26,7 +26,7 @@ SKIP = 77
 # The time-limited job's sweep: about 40 s of one core, longer than the latest its SIGTERM
 # can come (asked for 59 s before a 1 min limit, at 1 s; slurmctld checks time limits
 # every 30 s). The two-task job's: a few seconds.
-SPEC = """[integrator]
+SPECIFICATION_TEMPLATE = """[integrator]
 name = "rk45"
 [scenario]
 t_final = 20.0
@@ -94,7 +94,7 @@ def main():
         specs, threaded = {}, {}
         for name, samples in (("small", 1500), ("long", 9000)):
             specs[name] = work / f"{name}.toml"
-            specs[name].write_text(SPEC.format(samples=samples))
+            specs[name].write_text(SPECIFICATION_TEMPLATE.format(samples=samples))
             threaded[name] = work / f"threaded_{name}.h5"
             p = run([bin_dir / "sweep", specs[name], "--out", threaded[name], "--overwrite", "--threads", "2", "-q"])
             if p.returncode != 0:
