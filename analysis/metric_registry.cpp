@@ -30,7 +30,7 @@ MetricValue tracking(const MetricContext& c, double (*get)(const TrackingMetrics
   return tr ? MetricValue{{get(*tr)}, {}} : MetricValue::absent(c.summary.tracking_reason);
 }
 
-MetricValue peak(const MetricContext& c, double value) {
+MetricValue peak(double value) {
   return std::isnan(value) ? MetricValue::absent("the run recorded no output sample") : MetricValue{{value}, {}};
 }
 
@@ -53,9 +53,9 @@ void add_builtin(MetricRegistry& r) {
          }});
   r.add({"peak_position_error", {{"peak_position_error", "m"}},
          "max of the 3-D position error over every output sample of the run", MetricSpan::kWholeRun, {},
-         [](const MetricContext& c) { return peak(c, c.run.peaks.position_error); }});
+         [](const MetricContext& c) { return peak(c.run.peaks.position_error); }});
   r.add({"peak_tilt_deg", {{"peak_tilt_deg", "deg"}}, "max tilt from the vertical over every output sample of the run",
-         MetricSpan::kWholeRun, {}, [](const MetricContext& c) { return peak(c, c.run.peaks.tilt_deg); }});
+         MetricSpan::kWholeRun, {}, [](const MetricContext& c) { return peak(c.run.peaks.tilt_deg); }});
   r.add({"tv_U", columns("tv_", kControls, {"N/s", "N/s", "N/s", "N m/s"}),
          "total variation per second of U1 .. U4 on the output grid, metrics window", window, {},
          [](const MetricContext& c) {

@@ -389,17 +389,20 @@ std::unique_ptr<SwitchedSystem::Point> SwitchedClosedLoop::point(double t, std::
   return std::make_unique<ClosedLoopPoint>(*this, loop_, t, x);
 }
 
-Diagnostics ClosedLoop::diagnostics(double t, std::span<const double> x, const SwitchValues* sw) const {
+Diagnostics ClosedLoop::diagnostics(double t, std::span<const double> x, const SwitchValues* sw,
+                                    Rates rates) const {
   Prepared p;
   prepare(t, x, p);
   Evaluation e;
   finish(p, sw, e);
   const ControlCommand& ctl = e.control;
   Diagnostics d;
-  std::array<double, StateLayout::kMaxSize> storage{};  // no allocation per recorded sample
-  const std::span<double> dxdt(storage.data(), dimension());
-  derivatives(p, e, x, dxdt);
-  surface_rates(p.inputs.reference, x, dxdt, d.S_dot);
+  if (rates == Rates::kWith) {
+    std::array<double, StateLayout::kMaxSize> storage{};  // no allocation per recorded sample
+    const std::span<double> dxdt(storage.data(), dimension());
+    derivatives(p, e, x, dxdt);
+    surface_rates(p.inputs.reference, x, dxdt, d.S_dot);
+  }
   d.applied = e.actuator.applied;
   d.commanded = ctl.u;
   for (int j = 0; j < kChannelCount; ++j) d.S[j] = p.control.channel[j].S;
@@ -446,7 +449,7 @@ void ClosedLoop::sample(double t, std::span<const double> x, Sample& s) const {
   s.v_dot = ctl.v_dot;
 }
 
-Diagnostics ClosedLoop::diagnostics_held(double t, std::span<const double> x, const Held& held) const {
+Diagnostics ClosedLoop::diagnostics_held(double t, std::span<const double> x, const Held& held, Rates rates) const {
   Diagnostics d;
   std::copy_n(held.begin(), 4, d.commanded.begin());
   std::copy_n(held.begin() + 4, kChannelCount, d.q.begin());
@@ -459,10 +462,12 @@ Diagnostics ClosedLoop::diagnostics_held(double t, std::span<const double> x, co
   d.rotor_residual = a.residual;
   const ReferenceSample r = reference_and_disturbance(t, nullptr);
   surfaces(t, x, d.S);
-  std::array<double, StateLayout::kMaxSize> storage{};
-  const std::span<double> dxdt(storage.data(), dimension());
-  rhs_held(t, x, held, dxdt);
-  surface_rates(r, x, dxdt, d.S_dot);
+  if (rates == Rates::kWith) {
+    std::array<double, StateLayout::kMaxSize> storage{};
+    const std::span<double> dxdt(storage.data(), dimension());
+    rhs_held(t, x, held, dxdt);
+    surface_rates(r, x, dxdt, d.S_dot);
+  }
   // The roll and pitch references are the filter states in effect (held).
   d.reference = {x[12], x[14], r.psi.p, r.x.p, r.y.p, r.z.p};
   return d;

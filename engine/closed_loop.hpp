@@ -48,13 +48,17 @@ const std::vector<std::string>& gain_units();
 
 // Everything a run records at one point, recomputed from (t, x) (never cached
 // from trial stages).
+// Whether diagnostics include S_dot, which costs the right-hand side's derivatives: the
+// step records have it, the output grid's rows do not (docs/results_format.md §2).
+enum class Rates { kWith, kWithout };
+
 struct Diagnostics {
   Inputs applied{};                       // U acting on the plant
   Inputs commanded{};                     // U the controller asked for
   std::array<double, kChannelCount> S{};  // phi, theta, psi, x, y, z
   std::array<double, kChannelCount> q{};
   std::array<double, kChannelCount> sw{};
-  std::array<double, kChannelCount> S_dot{};  // dS_j/dt along the right-hand side at the point
+  std::array<double, kChannelCount> S_dot{};  // dS_j/dt along the right-hand side at the point (zero without Rates::kWith)
   std::array<double, 6> reference{};      // phi_d, theta_d, psi_d, x_d, y_d, z_d
   RotorSpeeds rotor_speeds{};
   double rotor_residual = 0.0;
@@ -91,7 +95,8 @@ class ClosedLoop final : public OdeSystem {
   // compiled from (docs/performance.md §10), which gives the same doubles (tested).
   void rhs_reading_configuration(double t, std::span<const double> x, std::span<double> dxdt,
                                  const SwitchValues* sw) const;
-  Diagnostics diagnostics(double t, std::span<const double> x, const SwitchValues* sw = nullptr) const;
+  Diagnostics diagnostics(double t, std::span<const double> x, const SwitchValues* sw = nullptr,
+                          Rates rates = Rates::kWith) const;
 
   // S_j (order phi, theta, psi, x, y, z), and their time derivatives along dxdt.
   // Every S_j is affine in the state: S = v - p_d_dot - c (p_d - p).
@@ -161,7 +166,8 @@ class ClosedLoop final : public OdeSystem {
     std::array<double, kChannelCount> v_dot{};  // super_twisting
   };
   void sample(double t, std::span<const double> x, Sample& s) const;
-  Diagnostics diagnostics_held(double t, std::span<const double> x, const Held& held) const;
+  Diagnostics diagnostics_held(double t, std::span<const double> x, const Held& held,
+                               Rates rates = Rates::kWith) const;
 
  private:
   // The rest of one evaluation: control and actuator for the switch values.

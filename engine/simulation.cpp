@@ -41,7 +41,7 @@ class Recorder {
   }
 
   void record(double t, std::span<const double> x, const SwitchValues* sw) {
-    record_with(t, x, [&] { return loop_.diagnostics(t, x, sw); });
+    record_with(t, x, [&] { return loop_.diagnostics(t, x, sw, Rates::kWithout); });  // the grid has no S_dot
   }
   void record_step(double t, std::span<const double> x, const SwitchValues* sw) {
     record_step_with(t, [&] { return loop_.diagnostics(t, x, sw); });
@@ -348,7 +348,7 @@ RunResult integrate_scenario(const Scenario& scenario, const ClosedLoop& loop, R
     };
     observers.record_sample_restarts = true;
     observers.output = [&](double t, std::span<const double> x) {
-      recorder.record_with(t, x, [&] { return loop.diagnostics_held(t, x, held_values()); });
+      recorder.record_with(t, x, [&] { return loop.diagnostics_held(t, x, held_values(), Rates::kWithout); });
     };
     if (options.record_steps)
       observers.step = [&](double t, std::span<const double> x) {

@@ -7,6 +7,7 @@
 // runge_kutta_dopri5::calc_state.
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -22,8 +23,33 @@ namespace quadsim {
 namespace {
 
 namespace odeint = boost::numeric::odeint;
-using State = std::vector<double>;
-using Dopri5 = odeint::runge_kutta_dopri5<State>;
+
+// The session's state type: std::vector for any dimension, std::array for the closed
+// loop's sizes (docs/model.md §6: 16 plant and filter, 20 with rotors, 22 with the six
+// gains or integral states, 26 with both), where odeint's element loops have a
+// compile-time length: the same operations in the same order, so the same numbers, at
+// fewer instructions per step (docs/performance.md §16).
+using DynamicState = std::vector<double>;
+template <std::size_t N>
+using FixedState = std::array<double, N>;
+
+template <class State>
+State make_state(std::size_t n, double value = 0.0) {
+  if constexpr (std::is_same_v<State, DynamicState>) {
+    return State(n, value);
+  } else {
+    State s;
+    s.fill(value);
+    return s;
+  }
+}
+
+template <class State>
+State state_from(std::span<const double> v) {
+  State s = make_state<State>(v.size());
+  std::copy(v.begin(), v.end(), s.begin());
+  return s;
+}
 
 // odeint's default_error_checker (a_x = a_dxdt = 1) with one atol per component.
 // controlled_runge_kutta takes the checker as its ErrorChecker template parameter and
@@ -33,13 +59,14 @@ using Dopri5 = odeint::runge_kutta_dopri5<State>;
 // and eps_abs = min(atol) would give the same test but round every state, output and
 // root-function argument through the scaling. For equal atol_i the arithmetic, and so
 // every step, is that of default_error_checker.
+template <class State>
 class PerComponentErrorChecker {
  public:
   using value_type = double;
-  using algebra_type = Dopri5::algebra_type;
-  using operations_type = Dopri5::operations_type;
+  using algebra_type = typename odeint::runge_kutta_dopri5<State>::algebra_type;
+  using operations_type = typename odeint::runge_kutta_dopri5<State>::operations_type;
 
-  PerComponentErrorChecker(std::vector<double> atol, double rtol)
+  PerComponentErrorChecker(State atol, double rtol)
       : atol_(std::move(atol)), rtol_(rtol) {}
 
   // max_i |err_i| / (atol_i + rtol (|x_old_i| + |dt| |dxdt_old_i|))
@@ -55,15 +82,14 @@ class PerComponentErrorChecker {
   }
 
  private:
-  std::vector<double> atol_;
+  State atol_;
   double rtol_;
 };
 
-using ErrorChecker = PerComponentErrorChecker;
 using StepAdjuster = odeint::default_step_adjuster<double, double>;
-using ControlledDopri5 = odeint::controlled_runge_kutta<Dopri5, ErrorChecker, StepAdjuster>;
 
 // RMS norm of v_i / scale_i.
+template <class State>
 double scaled_rms(const State& v, const State& scale) {
   double sum = 0.0;
   for (std::size_t i = 0; i < v.size(); ++i) sum += (v[i] / scale[i]) * (v[i] / scale[i]);
@@ -72,18 +98,18 @@ double scaled_rms(const State& v, const State& scale) {
 
 // Starting step of HNW I, II.4 (the "hinit" of DOPRI5); costs one RHS evaluation.
 // horizon (s): the length of the integration the step is estimated for.
-template <class System>
+template <class State, class System>
 double initial_step(System& rhs, double t0, const State& x0, const State& dxdt0, double horizon,
                     const State& atol, double rtol) {
   constexpr int kOrder = 5;
-  State scale(x0.size());
+  State scale = make_state<State>(x0.size());
   for (std::size_t i = 0; i < x0.size(); ++i) scale[i] = atol[i] + rtol * std::abs(x0[i]);
   const double d0 = scaled_rms(x0, scale);
   const double d1 = scaled_rms(dxdt0, scale);
   double h0 = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / d1;
   h0 = std::min(h0, horizon);
 
-  State x1(x0.size()), dxdt1(x0.size());
+  State x1 = make_state<State>(x0.size()), dxdt1 = make_state<State>(x0.size());
   for (std::size_t i = 0; i < x0.size(); ++i) x1[i] = x0[i] + h0 * dxdt0[i];  // explicit Euler
   rhs(x1, dxdt1, t0 + h0);
   for (std::size_t i = 0; i < x0.size(); ++i) dxdt1[i] -= dxdt0[i];
@@ -95,13 +121,21 @@ double initial_step(System& rhs, double t0, const State& x0, const State& dxdt0,
 }
 
 // The stepping session: the Dormand-Prince stepper with its state between calls.
+template <class State>
 class Rk45Session final : public ExplicitStepSession {
+  using Dopri5 = odeint::runge_kutta_dopri5<State>;
+  using ErrorChecker = PerComponentErrorChecker<State>;
+  using ControlledDopri5 = odeint::controlled_runge_kutta<Dopri5, ErrorChecker, StepAdjuster>;
+
  public:
   Rk45Session(const OdeSystem& system, const IntegratorOptions& options, double t0, std::span<const double> x0)
       : ExplicitStepSession("rk45", system, options, t0, x0),
-        atol_(options.atol_vector.empty() ? State(x0.size(), options.atol) : options.atol_vector),
+        atol_(options.atol_vector.empty() ? make_state<State>(x0.size(), options.atol)
+                                          : state_from<State>(options.atol_vector)),
         controlled_(ErrorChecker(atol_, options.rtol), StepAdjuster(options.h_max)),
-        x_(x0.size()), dxdt_(x0.size()), x_new_(x0.size()), dxdt_new_(x0.size()), x_interp_(x0.size()) {
+        x_(make_state<State>(x0.size())), dxdt_(make_state<State>(x0.size())),
+        x_new_(make_state<State>(x0.size())), dxdt_new_(make_state<State>(x0.size())),
+        x_interp_(make_state<State>(x0.size())) {
     start_at(t0, x0);
   }
 
@@ -141,7 +175,8 @@ class Rk45Session final : public ExplicitStepSession {
   DenseOutput dense_output_{this};
 };
 
-Advance::Outcome Rk45Session::do_advance(double t_end) {
+template <class State>
+Advance::Outcome Rk45Session<State>::do_advance(double t_end) {
   const IntegratorOptions& opts = options();
   const StepInterpolant x_of_t(dense_output_);
   if (inside_step()) {  // stopped at a root inside the last step: its rest first
@@ -204,7 +239,7 @@ class Rk45Integrator final : public Integrator {
  private:
   std::unique_ptr<IntegratorSession> make_session(const OdeSystem& system, double t0,
                                                   std::span<const double> x0) const override {
-    return std::make_unique<Rk45Session>(system, options(), t0, x0);
+    return make_rk45_session(system, options(), t0, x0);
   }
 };
 
@@ -216,7 +251,14 @@ std::unique_ptr<Integrator> make_rk45_integrator(const IntegratorOptions& option
 
 std::unique_ptr<IntegratorSession> make_rk45_session(const OdeSystem& system, const IntegratorOptions& options,
                                                      double t0, std::span<const double> x0) {
-  return std::make_unique<Rk45Session>(system, options, t0, x0);
+  switch (system.dimension()) {
+    case 16: return std::make_unique<Rk45Session<FixedState<16>>>(system, options, t0, x0);
+    case 20: return std::make_unique<Rk45Session<FixedState<20>>>(system, options, t0, x0);
+    case 22: return std::make_unique<Rk45Session<FixedState<22>>>(system, options, t0, x0);
+    case 26: return std::make_unique<Rk45Session<FixedState<26>>>(system, options, t0, x0);
+    default: break;
+  }
+  return std::make_unique<Rk45Session<DynamicState>>(system, options, t0, x0);
 }
 
 }  // namespace quadsim

@@ -18,11 +18,12 @@
 namespace quadsim {
 
 // The system as odeint's callable sys(x, dxdt, t), counting evaluations in
-// stats.rhs_evals (rk45, rk4).
+// stats.rhs_evals (rk45, rk4); x and dxdt are any contiguous containers of doubles
+// (std::vector, std::array).
 inline auto counted_rhs(const OdeSystem& system, IntegratorStats& stats) {
-  return [&system, &stats](const std::vector<double>& x, std::vector<double>& dxdt, double t) {
+  return [&system, &stats](const auto& x, auto& dxdt, double t) {
     ++stats.rhs_evals;
-    system.rhs(t, x, dxdt);
+    system.rhs(t, std::span<const double>(x), std::span<double>(dxdt));
   };
 }
 
