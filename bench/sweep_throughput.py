@@ -13,7 +13,8 @@ depend on it, and a pool that scales keeps it constant from 1 to 2 workers.
 Each repeat also times the right-hand sides of one paper run (quadsim_bench's
 BM_PaperRunRhsEvaluations: the 25,094 (t, x) the integrator evaluates, evaluated again
 in turn), with the sweeps, so that the CPU time per run is set against its RHS
-evaluations' cost measured under the same load. Where the rest goes:
+evaluations' cost measured under the same load, repeat by repeat (the median of the
+per-repeat ratios is printed, for 1 thread and for 2). Where the rest goes:
 bench/sweep_breakdown.py.
 
 Usage: sweep_throughput.py [--bin build/bin] [--runs 300] [--repeats 5] [--no-mpi]
@@ -110,9 +111,14 @@ def main():
     if rhs_ns:
         ns = statistics.median(rhs_ns)
         rhs_ms = rhs_evals * ns * 1e-6
-        cpu2 = cpu["2 threads"]
-        print(f"  a run's RHS evaluations: {rhs_evals:.0f} at {ns:.1f} ns (median of {len(rhs_ns)}): {rhs_ms:.2f} ms; "
-              f"CPU per run (2 threads) / its RHS evaluations' cost: {cpu2 * 1e3 / rhs_ms:.3f}")
+        print(f"  a run's RHS evaluations: {rhs_evals:.0f} at {ns:.1f} ns (median of {len(rhs_ns)}): {rhs_ms:.2f} ms")
+        # The ratio repeat by repeat (the sweeps and the RHS benchmark of one repeat see the
+        # same machine), then the median of those ratios: a drift of the machine's speed
+        # between repeats does not enter it.
+        for m in ("1 thread", "2 threads"):
+            ratios = [v[2] * 1e3 / (rhs_evals * r * 1e-6) for v, r in zip(results[m], rhs_ns)]
+            print(f"  CPU per run ({m}) / its RHS evaluations' cost: {statistics.median(ratios):.3f} "
+                  f"(median of {len(ratios)} repeats; {min(ratios):.3f} .. {max(ratios):.3f})")
     load = os.getloadavg()[0]
     print(f"  load average at the end: {load:.1f} on {os.cpu_count()} cores")
 
