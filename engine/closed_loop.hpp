@@ -46,12 +46,12 @@ StateLayout make_state_layout(const Scenario& scenario);
 // Units of q_j (those of S_j per second), channel order.
 const std::vector<std::string>& gain_units();
 
-// Everything a run records at one point, recomputed from (t, x) (never cached
-// from trial stages).
 // Whether diagnostics include S_dot, which costs the right-hand side's derivatives: the
 // step records have it, the output grid's rows do not (docs/results_format.md §2).
 enum class Rates { kWith, kWithout };
 
+// Everything a run records at one point, recomputed from (t, x) (never cached
+// from trial stages).
 struct Diagnostics {
   Inputs applied{};                       // U acting on the plant
   Inputs commanded{};                     // U the controller asked for

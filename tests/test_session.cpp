@@ -312,5 +312,57 @@ TEST(SessionRestart, Rk45KeepsItsStepWithinTheTolerance) {
   EXPECT_LT(evals[1], evals[0]);
 }
 
+// rk45 keeps the closed loop's states in std::array (16, 20, 22, 26 of them) and any other
+// dimension in std::vector (integrators/rk45_integrator.cpp): the same operations, so the
+// same numbers. Sixteen coupled, forced states against the same sixteen plus one that stays
+// exactly 0 (its error and its derivative are 0, so the steps are the same), with the first
+// step given (the starting-step estimate averages over the dimension): every step end and
+// every dense-output value bit for bit.
+TEST(SessionRk45, FixedSizeStatesGiveTheDynamicOnesNumbers) {
+  class Chain final : public OdeSystem {
+   public:
+    explicit Chain(std::size_t n) : n_(n) {}
+    std::size_t dimension() const override { return n_; }
+    void rhs(double t, std::span<const double> x, std::span<double> dxdt) const override {
+      for (std::size_t i = 0; i < 16; ++i)
+        dxdt[i] = -0.5 * x[i] + 0.8 * x[(i + 1) % 16] + std::sin(t + 0.3 * static_cast<double>(i));
+      for (std::size_t i = 16; i < n_; ++i) dxdt[i] = -x[i];
+    }
+
+   private:
+    std::size_t n_;
+  };
+  struct DenseLog final : StepObserver {
+    std::vector<double> t, x;
+    void on_step(const StepView& v) override {
+      t.push_back(v.t);
+      x.insert(x.end(), v.x.begin(), v.x.begin() + 16);
+      std::vector<double> mid(v.x.size());
+      (*v.x_at)(0.5 * (v.t_start + v.t), mid);
+      x.insert(x.end(), mid.begin(), mid.begin() + 16);
+    }
+  };
+  IntegratorOptions options;
+  options.rtol = 1e-7;
+  options.atol = 1e-9;
+  options.h_initial = 1e-3;
+  const auto method = make_integrator("rk45", options);
+  DenseLog logs[2];
+  IntegratorStats stats[2];
+  for (int padded = 0; padded < 2; ++padded) {
+    const Chain system(padded ? 17 : 16);
+    std::vector<double> x0(system.dimension(), 0.0);
+    for (std::size_t i = 0; i < 16; ++i) x0[i] = std::cos(static_cast<double>(i));
+    auto session = method->start(system, 0.0, x0);
+    session->set_observer(&logs[padded]);
+    ASSERT_EQ(session->advance_to(20.0).outcome, Advance::Outcome::kReached);
+    stats[padded] = session->stats();
+  }
+  ASSERT_GT(logs[0].t.size(), 90u);  // 98 steps
+  EXPECT_EQ(logs[0].t, logs[1].t);
+  EXPECT_EQ(logs[0].x, logs[1].x);
+  expect_counters_equal(stats[0], stats[1], "16 and 17 states");
+}
+
 }  // namespace
 }  // namespace quadsim
