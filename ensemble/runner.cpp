@@ -12,6 +12,8 @@
 
 #include "config/attributes.hpp"
 #include "ensemble/run_file.hpp"
+#include "io/output_lock.hpp"
+#include "io/output_path.hpp"
 #include "io/run_schema.hpp"
 #include "ensemble/progress.hpp"
 
@@ -178,8 +180,16 @@ void check_output(const SweepOptions& o) {
   if (std::filesystem::exists(o.out) && !o.resume && !o.overwrite)
     throw ResultsFileError(fmt::format("{} exists; pass --resume to continue its sweep or --overwrite to replace it",
                                        o.out.string()));
-  ResultsFile::check_writable(o.out, true);
-  if (o.csv) ResultsFile::check_writable(*o.csv, true);
+  check_not_the_same({"results file", o.out}, {{"specification", o.specification}});
+  check_output_file(o.out, true, /*create_folders=*/true);
+  if (o.csv) {
+    check_not_the_same({"--csv file", *o.csv}, {{"results file", o.out}, {"specification", o.specification}});
+    std::error_code ec;
+    if (o.resume && std::filesystem::exists(std::filesystem::symlink_status(*o.csv, ec)))
+      throw ResultsFileError(fmt::format("{} exists; --resume replaces no file: remove it or give another --csv",
+                                         o.csv->string()));
+    check_output_file(*o.csv, o.overwrite, /*create_folders=*/true);
+  }
 }
 
 // ---- the final file ------------------------------------------------------------------
@@ -196,11 +206,12 @@ struct FinalReport {
 // whose file is missing, from a sweep begun by an earlier version, is integrated again:
 // a run is a pure function of the specification and its index), committed atomically
 // over the partial file; then the kept files are removed.
-FinalReport finalize(const SweepJob& job, const SweepOptions& options, int threads, const Io& io) {
+FinalReport finalize(const SweepJob& job, const SweepOptions& options, int threads, const Io& io,
+                     const OutputLock& out_lock) {
   std::shared_ptr<void> lock = io.lock_files();
   FinalReport report;
   const SummaryTableReader partial(options.out);
-  ResultsFile file = ResultsFile::create(options.out, true);
+  ResultsFile file = ResultsFile::create(options.out, true, out_lock);
   file.set_compression(4);  // written once, at the end: the smaller file pays
   file.set_file_attributes(sweep_file_attributes(job, true));
   report.rows = write_summary_table(file, job.schema, partial, {{"rows", static_cast<long>(partial.rows())}});
@@ -321,24 +332,78 @@ void write_csv(const std::filesystem::path& results, const std::filesystem::path
 
 // ---- the sweep -------------------------------------------------------------------------
 
+namespace {
+
+// Until the runs are handed out, a sweep that ends (complete already, a file it cannot
+// resume, a path another writer holds) tells the other processes there is no work: each
+// request is answered with an empty batch until every one has finished. Without it they
+// would wait for batches for ever.
+class ReleaseRemotesUnlessStarted {
+ public:
+  ReleaseRemotesUnlessStarted(RemoteWorkers* remote, const SweepSpec& spec) : remote_(remote), spec_(spec) {}
+  ReleaseRemotesUnlessStarted(const ReleaseRemotesUnlessStarted&) = delete;
+  ReleaseRemotesUnlessStarted& operator=(const ReleaseRemotesUnlessStarted&) = delete;
+  void started() { remote_ = nullptr; }
+  ~ReleaseRemotesUnlessStarted() {
+    if (remote_ == nullptr) return;
+    try {
+      WorkQueue none(spec_.cells(), spec_.samples, std::vector<bool>(static_cast<std::size_t>(spec_.runs()), true));
+      std::vector<ComputedRow> ignored;
+      while (!remote_->finished())
+        if (!remote_->poll(none, ignored)) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    } catch (...) {  // the sweep's own error is the one to report
+    }
+  }
+
+ private:
+  RemoteWorkers* remote_;
+  const SweepSpec& spec_;
+};
+
+}  // namespace
+
 int run_sweep(const SweepJob& job, const SweepOptions& options, RemoteWorkers* remote) {
   const SweepSpec& spec = job.config.spec;
   const long total = spec.runs();
   const Io io{options.hooks};
+  ReleaseRemotesUnlessStarted release(remote, spec);
+  // One writer per output, from before its file is read to its final file: a second
+  // sweep (or any writer) of the same path is refused at once (io/output_lock.hpp).
+  create_output_folders(options.out);
+  const OutputLock out_lock = OutputLock::acquire(options.out);
   std::shared_ptr<void> lock = io.lock_files();
 
   std::vector<bool> done(static_cast<std::size_t>(total), false);
   std::optional<SummaryTableReader> previous;
+  // A file --resume cannot read (truncated, overwritten): an input error, one line, at
+  // once (the partial file opens with bounded metadata retries, io/hdf5_handle.hpp).
+  const auto damaged = [&](const std::exception& e) {
+    return ResultsFileError(fmt::format("{} is damaged ({}); remove it or run without --resume",
+                                        options.out.string(), e.what()));
+  };
   if (options.resume && std::filesystem::exists(options.out)) {
-    previous.emplace(options.out);
-    const std::string theirs =
-        previous->has_file_attribute("sweep.fingerprint") ? previous->string_file_attribute("sweep.fingerprint") : "";
+    std::string theirs;
+    try {
+      previous.emplace(options.out);
+      theirs =
+          previous->has_file_attribute("sweep.fingerprint") ? previous->string_file_attribute("sweep.fingerprint") : "";
+    } catch (const ResultsFileError& e) {
+      throw damaged(e);
+    }
+    if (theirs.empty())
+      throw ResultsFileError(fmt::format("{} has no sweep.fingerprint: not a sweep file, or damaged; remove it or run "
+                                         "without --resume",
+                                         options.out.string()));
     if (theirs != job.fingerprint)
       throw ConfigError(fmt::format("{} holds another sweep (fingerprint {}, this specification's is {}): resume "
                                     "with the same specification and --set options, or pass --overwrite",
-                                    options.out.string(), theirs.empty() ? "none" : theirs, job.fingerprint));
-    for (double i : previous->numbers("index"))
-      if (i >= 0 && i < total) done[static_cast<std::size_t>(i)] = true;
+                                    options.out.string(), theirs, job.fingerprint));
+    try {
+      for (double i : previous->numbers("index"))
+        if (i >= 0 && i < total) done[static_cast<std::size_t>(i)] = true;
+    } catch (const ResultsFileError& e) {
+      throw damaged(e);
+    }
   }
   WorkQueue work(spec.cells(), spec.samples, std::move(done));
   const long done_before = total - static_cast<long>(work.total());
@@ -353,10 +418,16 @@ int run_sweep(const SweepJob& job, const SweepOptions& options, RemoteWorkers* r
 
   std::optional<SummaryTableWriter> writer;
   const LockWhileUnwinding unwinding{lock, io};
-  writer.emplace(
-      SummaryTableWriter::create(options.out, job.schema, sweep_file_attributes(job, false), previous ? &*previous : nullptr));
+  try {
+    writer.emplace(SummaryTableWriter::create(options.out, job.schema, sweep_file_attributes(job, false),
+                                              previous ? &*previous : nullptr));
+  } catch (const ResultsIoError& e) {
+    if (!previous) throw;
+    throw damaged(e);  // its rows could not be read back
+  }
   previous.reset();
   lock.reset();
+  release.started();  // from here on the loop below serves them
 
   RowQueue rows;
   Progress progress = io.progress(total, done_before, !options.quiet);
@@ -440,7 +511,7 @@ int run_sweep(const SweepJob& job, const SweepOptions& options, RemoteWorkers* r
   try {
     // The kept trajectories are integrated again here, on this process's threads only
     // (the remote ranks have finished).
-    report = finalize(job, options, options.threads, io);
+    report = finalize(job, options, options.threads, io, out_lock);
   } catch (const Interrupted&) {
     throw SweepInterrupted{total, total, true};
   }

@@ -155,6 +155,7 @@ struct SweepInterrupted {
 struct SweepOptions {
   std::filesystem::path out;
   std::optional<std::filesystem::path> csv;
+  std::filesystem::path specification;  // the input file, if any: no output may be it
   int threads = 1;
   bool resume = false;
   bool overwrite = false;
@@ -162,7 +163,10 @@ struct SweepOptions {
   const SweepHooks* hooks = nullptr;
 };
 
-// Before anything is computed: the output can be written (exit 2 otherwise).
+// Before anything is computed: the outputs can be written (exit 2 otherwise). The
+// output rule (docs/results_format.md §1): --out and --csv are regular files replaced
+// only with --overwrite (an existing CSV is refused with --resume too), neither is the
+// specification, and they are not the same file.
 void check_output(const SweepOptions& options);
 
 // Runs the sweep in this process (plus `remote`, if given), writes and finalises the

@@ -336,7 +336,7 @@ int main(int argc, char** argv) {
     // The cells' step budget; the references keep the configuration's.
     const long cell_steps = max_steps > 0 ? max_steps : (quick ? 20000 : step_budget(base.scenario));
     const Scenario& scenario = base.scenario;
-    check_output(out, common.overwrite);
+    check_output(out, common.overwrite, common.config_file());
     if (!common.no_plots) check_output_folder(figures);
 
     // The references (one per law and reference treatment), then the cells.

@@ -221,7 +221,7 @@ int main(int argc, char** argv) {
     const bool event = base.scenario.controller.switching_mode == SwitchingMode::kEvent;
     const std::filesystem::path out(common.out);
     const std::filesystem::path figures = common.figures_folder();
-    check_output(out, common.overwrite);
+    check_output(out, common.overwrite, common.config_file());
     if (!common.no_plots) check_output_folder(figures);
 
     ResultsFile results = create_results(out, common.overwrite);

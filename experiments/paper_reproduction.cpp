@@ -89,7 +89,7 @@ int main(int argc, char** argv) {
     const std::filesystem::path out(common.out);
     const std::filesystem::path figures = common.figures_folder();
     // Every path is checked before the first run, so that no run is lost to a bad one.
-    check_output(out, common.overwrite);
+    check_output(out, common.overwrite, common.config_file());
     if (!common.no_plots) check_output_folder(figures);
 
     std::vector<NamedRun> runs;

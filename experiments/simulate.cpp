@@ -36,7 +36,7 @@ int main(int argc, char** argv) {
     if (common.out.empty()) throw ConfigError("--out FILE.h5 is required");
     const config::LoadedConfig cfg = config::load_config(common.config_file(), common.overrides);
     check_output_size(cfg.scenario, record_steps);
-    check_output(common.out, common.overwrite);
+    check_output(common.out, common.overwrite, common.config_file());
 
     // The records go to the file as the run makes them (memory independent of the
     // horizon); the run keeps only the metrics window, for the summary and attributes.

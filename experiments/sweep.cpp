@@ -87,6 +87,7 @@ int main(int argc, char** argv) {
   const int code = run_main(app, argc, argv, "sweep", [&] {
     SweepOptions options;
     options.out = common.out;
+    options.specification = spec_path;
     if (!csv_path.empty()) options.csv = csv_path;
     options.resume = resume;
     options.overwrite = common.overwrite;

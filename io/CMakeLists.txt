@@ -1,6 +1,6 @@
 # HDF5 files, the run schema and provenance: the only code that includes HDF5 (besides
 # the benchmark's reference writer, bench/bare_hdf5/).
-quadsim_library(io hdf5_file.cpp output_path.cpp run_schema.cpp provenance.cpp summary_table.cpp)
+quadsim_library(io hdf5_file.cpp output_lock.cpp output_path.cpp run_schema.cpp provenance.cpp summary_table.cpp)
 # HDF5::HDF5 (an imported target, its headers included as system headers) rather than
 # library paths, so that the installed package finds HDF5 where the consumer has it.
 # Executables get the static HDF5 (with its szip/aec filters; zlib stays shared): see

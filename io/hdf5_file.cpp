@@ -58,18 +58,7 @@ herr_t collect_error(unsigned n, const H5E_error2_t* error, void* data) {
   return 0;
 }
 
-// The root cause on the HDF5 error stack, on one line: the operating system's message
-// when a system call failed (a full disk, a file size limit), else the innermost
-// description.
-std::string hdf5_error_detail() {
-  ErrorStackText text;
-  H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, collect_error, &text);
-  H5Eclear2(H5E_DEFAULT);
-  std::string detail = !text.os_error.empty() ? text.os_error : text.innermost;
-  std::replace(detail.begin(), detail.end(), '\n', ' ');
-  return detail.empty() ? std::string() : ": " + detail;
-}
-
+std::string hdf5_error_detail() { return hdf5::error_detail(); }
 // "file:/object/path", the form used in every message.
 std::string location(const fs::path& file, std::string_view object) {
   return fmt::format("{}:{}", file.string(), object);
@@ -369,6 +358,7 @@ struct ResultsFile::Impl {
   fs::path temporary_path;  // set once the temporary file exists
   bool overwrite = false;
   int compression = 0;  // deflate level of numeric datasets, 0 = none
+  OutputLock lock;      // final_path's, from create() until commit()
   FileHandle file;
   bool committed = false;
   // Datasets appended to, kept open from their creation (or first append) until commit:
@@ -458,11 +448,13 @@ void ResultsFile::check_writable(const fs::path& final_path, bool overwrite) {
   check_output_file(final_path, overwrite, /*create_folders=*/false);
 }
 
-ResultsFile ResultsFile::create(const fs::path& final_path, bool overwrite) {
+ResultsFile ResultsFile::create(const fs::path& final_path, bool overwrite, OutputLock lock) {
   check_writable(final_path, overwrite);
+  if (!lock.held()) lock = OutputLock::acquire(final_path);
   remove_stale_temporaries(final_path);
   silence_hdf5_errors();
   auto impl = std::make_unique<Impl>();
+  impl->lock = std::move(lock);
   impl->final_path = final_path;
   impl->overwrite = overwrite;
   const fs::path temporary = folder_of(final_path) / unique_sibling_name(final_path, "tmp");
@@ -698,6 +690,7 @@ void ResultsFile::commit() {
                                      final_path.string(), std::strerror(errno)));
   impl_->committed = true;
   unregister_temporary(impl_->temporary_path);
+  impl_->lock.release();
 }
 
 // ---- reading ---------------------------------------------------------------------------
@@ -718,7 +711,7 @@ Hdf5Reader::Hdf5Reader(const fs::path& file) : impl_(std::make_unique<Impl>()) {
   // A sweep's partial file still marked as written in SWMR mode (its writer running, or
   // killed) opens only for SWMR reading; any other file opens normally.
   hid_t id = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (id < 0) id = H5Fopen(file.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, H5P_DEFAULT);
+  if (id < 0) id = open_swmr_read(file);
   impl_->file = FileHandle(check_id(id, "H5Fopen", location(file, "/")));
 }
 Hdf5Reader::Hdf5Reader(Hdf5Reader&& other) noexcept = default;
@@ -862,3 +855,25 @@ std::vector<double> read_double_array_attribute(const fs::path& file, const std:
 }
 
 }  // namespace quadsim
+
+namespace quadsim::hdf5 {
+
+hid_t open_swmr_read(const std::filesystem::path& file) {
+  const hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+  if (fapl < 0) return fapl;
+  H5Pset_metadata_read_attempts(fapl, 1);
+  const hid_t id = H5Fopen(file.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, fapl);
+  H5Pclose(fapl);
+  return id;
+}
+
+std::string error_detail() {
+  ErrorStackText text;
+  H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, collect_error, &text);
+  H5Eclear2(H5E_DEFAULT);
+  std::string detail = !text.os_error.empty() ? text.os_error : text.innermost;
+  std::replace(detail.begin(), detail.end(), '\n', ' ');
+  return detail.empty() ? std::string() : ": " + detail;
+}
+
+}  // namespace quadsim::hdf5

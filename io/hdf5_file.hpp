@@ -24,6 +24,8 @@
 #include <variant>
 #include <vector>
 
+#include "io/output_lock.hpp"
+
 namespace quadsim {
 
 using AttributeValue = std::variant<double, long, std::string, std::vector<double>>;
@@ -64,10 +66,12 @@ class ResultsFile {
   // (io/output_path.hpp has the variant that accepts a folder still to be created).
   static void check_writable(const std::filesystem::path& final_path, bool overwrite);
 
-  // check_writable, removes stale temporaries of final_path left by dead processes,
-  // then creates the temporary file (registered for removal by a signal handler,
-  // io/output_path.hpp).
-  static ResultsFile create(const std::filesystem::path& final_path, bool overwrite);
+  // check_writable, takes final_path's output lock (io/output_lock.hpp: refused while
+  // another writer holds it) unless `lock` is a share of it already, removes stale
+  // temporaries of final_path left by dead processes, then creates the temporary file
+  // (registered for removal by a signal handler, io/output_path.hpp). The lock is held
+  // until commit() or destruction.
+  static ResultsFile create(const std::filesystem::path& final_path, bool overwrite, OutputLock lock = {});
 
   ResultsFile(ResultsFile&& other) noexcept;
   ResultsFile& operator=(ResultsFile&& other) noexcept;

@@ -4,9 +4,22 @@
 
 #include <hdf5.h>
 
+#include <filesystem>
+#include <string>
 #include <utility>
 
 namespace quadsim::hdf5 {
+
+// The root cause on HDF5's error stack, as ": REASON" for a message (empty when there is
+// none), and the stack cleared: the operating system's message when a system call failed
+// (a full disk, a file size limit), else the innermost description.
+std::string error_detail();
+
+// Opens a file that is still marked as written in SWMR mode (a sweep's partial file whose
+// writer runs or was killed) for SWMR reading, with one attempt at each metadata read: a
+// damaged file fails at once, where HDF5's default retries for minutes with doubling
+// sleeps (100 attempts). Returns the identifier, < 0 on failure.
+hid_t open_swmr_read(const std::filesystem::path& file);
 
 template <herr_t (*Close)(hid_t)>
 class Handle {

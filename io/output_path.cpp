@@ -76,6 +76,24 @@ Slot g_slots[kSlots];
 
 }  // namespace
 
+void check_not_the_same(const PathRole& output, std::initializer_list<PathRole> others) {
+  std::error_code ec;
+  const auto normal = [](const fs::path& p) {
+    std::error_code e;
+    const fs::path w = fs::weakly_canonical(p, e);
+    return e ? fs::absolute(p, e).lexically_normal() : w;
+  };
+  for (const PathRole& other : others) {
+    if (other.path.empty()) continue;
+    const bool same = fs::exists(output.path, ec) && fs::exists(other.path, ec)
+                          ? fs::equivalent(output.path, other.path, ec)
+                          : normal(output.path) == normal(other.path);
+    if (same)
+      throw ResultsFileError(fmt::format("'{}' is also the {} of this command: the {} must be another file",
+                                         output.path.string(), other.role, output.role));
+  }
+}
+
 std::string hidden_sibling_name(const fs::path& final_path, std::string_view kind, long pid, unsigned counter) {
   return fmt::format(".{}.{}.{}.{}", final_path.filename().string(), kind, pid, counter);
 }

@@ -5,6 +5,7 @@
 // temporaries a signal handler removes.
 
 #include <filesystem>
+#include <initializer_list>
 #include <string>
 #include <string_view>
 
@@ -19,6 +20,17 @@ namespace quadsim {
 // create_output_folders can make it. Throws ResultsFileError naming the path and the
 // reason; touches nothing but a probe file it removes at once.
 void check_output_file(const std::filesystem::path& final_path, bool overwrite, bool create_folders);
+
+// The output rule's last clause (docs/results_format.md §1): an output of a command is
+// never one of its inputs (its configuration, its specification) nor another of its
+// outputs. Compared by device and inode where both files exist (a hard link, a symbolic
+// link or another spelling of the same file is the same file), by the absolute normal
+// paths otherwise. Throws ResultsFileError "'OUT' is also the ROLE of this command ...".
+struct PathRole {
+  std::string_view role;  // "configuration", "specification", "results file", "--csv file"
+  std::filesystem::path path;
+};
+void check_not_the_same(const PathRole& output, std::initializer_list<PathRole> others);
 
 // A folder that will receive files (figures): an existing writable directory, or a
 // missing one whose nearest existing ancestor is a writable directory.

@@ -21,18 +21,23 @@ namespace {
 
 using namespace hdf5;  // the handles (io/hdf5_handle.hpp)
 
-[[noreturn]] void fail(const std::string& call, const std::string& where) {
-  throw ResultsFileError(fmt::format("{} failed for {}", call, where));
+// A failed HDF5 call: a write (a full disk) or a read (a damaged file), with the
+// operating system's or HDF5's reason. ResultsIoError: the input was fine (exit code 1);
+// the sweep says which files are damaged inputs (ensemble/runner.cpp).
+[[noreturn]] void fail(std::string_view call, const std::string& where) {
+  throw ResultsIoError(fmt::format("HDF5 {} failed for {}{}", call, where, hdf5::error_detail()));
 }
-hid_t check_id(hid_t id, const char* call, const std::string& where) {
+hid_t check_id(hid_t id, std::string_view call, const std::string& where) {
   if (id < 0) fail(call, where);
   return id;
 }
-void check_status(herr_t status, const char* call, const std::string& where) {
+void check_status(herr_t status, std::string_view call, const std::string& where) {
   if (status < 0) fail(call, where);
 }
-// The failing call, as written, goes into the message.
-#define QUADSIM_H5_CHECK(call, where) check_status((call), #call, (where))
+// The name of the HDF5 function in a call as written: "H5Dread(ds.get(), ...)" -> "H5Dread".
+constexpr std::string_view function_of(std::string_view call) { return call.substr(0, call.find('(')); }
+// The failing HDF5 function goes into the message (not the C++ call).
+#define QUADSIM_H5_CHECK(call, where) check_status((call), function_of(#call), (where))
 
 void quiet() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
 
@@ -329,7 +334,7 @@ SummaryTableReader::SummaryTableReader(const std::filesystem::path& file) : impl
   // A partial file still marked as written in SWMR mode (its writer was killed) opens
   // only for SWMR reading; any other file opens normally.
   hid_t id = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (id < 0) id = H5Fopen(file.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, H5P_DEFAULT);
+  if (id < 0) id = open_swmr_read(file);
   if (id < 0) throw ResultsFileError(fmt::format("{}: cannot open as an HDF5 file", file.string()));
   impl_->file = FileHandle(id);
   if (H5Lexists(id, "sweep", H5P_DEFAULT) <= 0 || H5Lexists(id, "/sweep/index", H5P_DEFAULT) <= 0)

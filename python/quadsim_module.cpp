@@ -38,6 +38,7 @@
 #include "ensemble/runner.hpp"
 #include "ensemble/sweep_job.hpp"
 #include "io/hdf5_file.hpp"
+#include "io/output_path.hpp"
 #include "io/provenance.hpp"
 #include "io/run_schema.hpp"
 
@@ -643,21 +644,27 @@ py::dict load_runs(const std::filesystem::path& path) {
 // line break) is read as the binary reads its file, so that messages name it the same way;
 // TOML text is named "<string>"; a dict is turned into TOML and its messages carry no
 // location, as those of Config(dict).
+// The file a specification names: a path-like object, or a str without a line break.
+std::optional<std::string> specification_file(const py::object& spec) {
+  if (py::hasattr(spec, "__fspath__") && !PyUnicode_Check(spec.ptr()))
+    return py::module_::import("os").attr("fspath")(spec).cast<std::string>();
+  if (PyUnicode_Check(spec.ptr())) {
+    std::string s = spec.cast<std::string>();
+    if (s.find('\n') == std::string::npos) return s;
+  }
+  return std::nullopt;
+}
+
 config::SweepConfig sweep_config_of(const py::object& spec) {
   std::optional<std::string> path, text;
   std::string origin;
   if (PyDict_Check(spec.ptr())) {
     text = dict_to_toml(spec.cast<py::dict>());
-  } else if (py::hasattr(spec, "__fspath__") && !PyUnicode_Check(spec.ptr())) {
-    path = py::module_::import("os").attr("fspath")(spec).cast<std::string>();
+  } else if (const std::optional<std::string> file = specification_file(spec)) {
+    path = file;
   } else if (PyUnicode_Check(spec.ptr())) {
-    const std::string s = spec.cast<std::string>();
-    if (s.find('\n') != std::string::npos) {
-      text = s;
-      origin = "<string>";
-    } else {
-      path = s;
-    }
+    text = spec.cast<std::string>();
+    origin = "<string>";
   } else {
     throw py::type_error(fmt::format("sweep({}): expected a TOML file path, TOML text (a str with a line break) or "
                                      "a dict with a 'sweep' table",
@@ -806,6 +813,8 @@ py::object sweep_specification(const py::object& spec, std::optional<long> threa
                                                "to replace it",
                                                out->string()));
     ResultsFile::check_writable(*out, true);
+    if (const std::optional<std::string> file = specification_file(spec))
+      check_not_the_same({"results file", *out}, {{"specification", *file}});
   }
   const ensemble::SweepJob job = ensemble::make_sweep_job(sweep_config_of(spec));
   const int workers = static_cast<int>(threads ? *threads : std::max(1u, std::thread::hardware_concurrency()));

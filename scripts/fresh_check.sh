@@ -79,6 +79,8 @@ fi
 cp /etc/resolv.conf "$root_dir/etc/resolv.conf" 2>/dev/null || true
 mount_in_root proc -t proc proc
 mount_in_root sys -t sysfs sysfs
+# A booted Debian has its control groups mounted (by systemd); slurmd needs them.
+if mountpoint -q /sys/fs/cgroup; then mount_in_root sys/fs/cgroup --rbind /sys/fs/cgroup; fi
 mount_in_root dev/shm -t tmpfs -o mode=1777 tmpfs  # Open MPI's shared-memory transport
 if [ "$pty" -eq 1 ]; then mount_in_root dev/pts -t devpts -o newinstance,ptmxmode=0666 devpts; fi
 

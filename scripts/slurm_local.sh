@@ -19,7 +19,12 @@ action=$1
 dir=$(mkdir -p "$2" && cd "$2" && pwd)
 conf=$dir/slurm.conf
 
-cannot() { echo "slurm_local: Slurm cannot start here: $*" >&2; exit 3; }
+# One line with the reason, the daemons this start began stopped again, exit 3.
+cannot() {
+  echo "slurm_local: Slurm cannot start here: $*" >&2
+  stop
+  exit 3
+}
 
 stop() {
   for name in slurmd slurmctld munged; do
@@ -47,6 +52,14 @@ done
 stop  # what an earlier start in this folder left running
 mkdir -p "$dir/spool" "$dir/state" "$dir/munge" "$dir/log"
 host=$(hostname -s)
+# Two free ports in a row from 6917 on (another cluster of this script may be running):
+# a connection to a free port is refused.
+port_free() { ! (exec 3<>"/dev/tcp/127.0.0.1/$1") 2>/dev/null; }
+ctld_port=6917
+while ! port_free "$ctld_port" || ! port_free $((ctld_port + 1)); do
+  ctld_port=$((ctld_port + 2))
+  [ "$ctld_port" -lt 7100 ] || cannot "no two free ports between 6917 and 7100"
+done
 cpus=$(nproc)
 memory=$(awk '/MemTotal/ { print int($2 / 1024 * 0.9) }' /proc/meminfo)
 
@@ -70,8 +83,8 @@ SlurmdUser=root
 AuthType=auth/munge
 CryptoType=crypto/munge
 AuthInfo=socket=$socket
-SlurmctldPort=6917
-SlurmdPort=6918
+SlurmctldPort=$ctld_port
+SlurmdPort=$((ctld_port + 1))
 SlurmctldPidFile=$dir/slurmctld.pid
 SlurmdPidFile=$dir/slurmd.pid
 SlurmdSpoolDir=$dir/spool
@@ -95,8 +108,10 @@ PartitionName=local Nodes=$host Default=YES MaxTime=INFINITE State=UP OverSubscr
 EOF
 
 export SLURM_CONF=$conf
-slurmctld -f "$conf" || cannot "slurmctld did not start (see $dir/log/slurmctld.log)"
-slurmd -f "$conf" || cannot "slurmd did not start (see $dir/log/slurmd.log)"
+# The first error a daemon logged, for the one line that says why it did not start.
+first_error() { grep -m1 -o 'error: .*' "$1" 2>/dev/null || echo "see $1"; }
+slurmctld -f "$conf" || cannot "slurmctld did not start: $(first_error "$dir/log/slurmctld.log")"
+slurmd -f "$conf" || cannot "slurmd did not start: $(first_error "$dir/log/slurmd.log")"
 for _ in $(seq 150); do
   if sinfo -h -o '%T' 2>/dev/null | grep -qE '^(idle|mixed|allocated)'; then
     echo "SLURM_CONF=$conf"

@@ -18,6 +18,7 @@ add_dependencies(test_integrator_study integrator_study)
 add_dependencies(test_chattering_study chattering_study)
 add_dependencies(test_binaries paper_reproduction ivp_testset)
 add_dependencies(test_sweep sweep)
+add_dependencies(test_writers sweep simulate paper_reproduction integrator_study chattering_study)
 
 # The sweep across MPI ranks, when the sweep binary is built with MPI.
 if(MPI_CXX_FOUND AND MPIEXEC_EXECUTABLE)

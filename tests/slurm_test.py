@@ -14,6 +14,7 @@ Usage: slurm_test.py BIN_DIR SOURCE_DIR WORK_DIR
 """
 import os
 import pathlib
+import shutil
 import subprocess
 import sys
 import time
@@ -81,6 +82,11 @@ def wait_for_job(job, env, timeout):
 def main():
     bin_dir, source, work = (pathlib.Path(a).resolve() for a in sys.argv[1:4])
     work.mkdir(parents=True, exist_ok=True)
+    # What an earlier run of this test left (complete outputs would make the jobs find
+    # nothing to do); the cluster folder is the script's to reuse.
+    for old in work.iterdir():
+        if old.is_file() or (old.is_dir() and old.name.endswith(".kept")):
+            shutil.rmtree(old) if old.is_dir() else old.unlink()
     cluster = work / "cluster"
     started = run(["bash", source / "scripts/slurm_local.sh", "start", cluster])
     if started.returncode == 3:

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <chrono>
+
 #include "io/run_schema.hpp"
 #include "run_binary.hpp"
 #include "sweep_test_support.hpp"
@@ -72,6 +74,40 @@ TEST_F(SweepMpiTest, TheStudySpecificationOnTwoRanks) {
   EXPECT_EQ(read_group_members(two, "/runs").size(), 5u);
   EXPECT_EQ(read_run(one, "run_4").state.data, read_run(two, "run_4").state.data);
   EXPECT_FALSE(fs::exists(dir_ / ".two.h5.kept"));
+}
+
+// A sweep that ends before it hands out a run (complete already; a damaged file; a path
+// another writer holds) releases the other ranks: mpirun ends within seconds, with rank
+// 0's exit code, instead of the ranks waiting for batches for ever.
+TEST_F(SweepMpiTest, ASweepThatEndsBeforeItsRunsReleasesTheRanks) {
+  const fs::path spec = dir_ / "spec.toml";
+  write_text(spec, sweep_spec(2, 1.0));
+  const fs::path out = dir_ / "out.h5", damaged = dir_ / "damaged.h5";
+  const ProgramOutput a = run_binary("sweep", spec.string() + " --out " + out.string() + " --threads 1 -q");
+  ASSERT_EQ(a.exit_code, 0) << a.text;
+  fs::copy_file(out, damaged);
+  fs::resize_file(damaged, 300);
+  struct Case {
+    std::string args;
+    int code;
+    std::string message;
+  };
+  for (const Case& c : {Case{"--out " + out.string() + " --resume", 0, "nothing to do"},
+                        Case{"--out " + damaged.string() + " --resume", 2, "is damaged"}}) {
+    SCOPED_TRACE(c.args);
+    const auto start = std::chrono::steady_clock::now();
+    const std::string cmd = "timeout -s KILL 60 " + mpirun(2) + spec.string() + " " + c.args + " --threads 1 2>&1";
+    FILE* pipe = popen(cmd.c_str(), "r");
+    ASSERT_NE(pipe, nullptr);
+    std::string text;
+    char buffer[4096];
+    while (fgets(buffer, sizeof buffer, pipe)) text += buffer;
+    const int status = pclose(pipe);
+    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 30.0);
+    ASSERT_TRUE(WIFEXITED(status)) << text;
+    EXPECT_EQ(WEXITSTATUS(status), c.code) << text;
+    EXPECT_NE(text.find(c.message), std::string::npos) << text;
+  }
 }
 
 TEST_F(SweepMpiTest, BadSpecificationEndsEveryRankWithExitTwo) {

@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <iostream>
 #include <limits>
+#include <map>
 #include <optional>
 
 #include "experiments/common/allocator.hpp"
@@ -50,13 +51,35 @@ int run_main(CLI::App& app, int argc, char** argv, const char* program, const st
   return kExitBadInput;
 }
 
-void check_output(const std::filesystem::path& path, bool overwrite) {
+namespace {
+
+// The output locks a program took when it checked its paths, until it writes them.
+std::map<std::filesystem::path, OutputLock>& checked_locks() {
+  static std::map<std::filesystem::path, OutputLock> locks;
+  return locks;
+}
+
+}  // namespace
+
+void check_output(const std::filesystem::path& path, bool overwrite,
+                  const std::optional<std::filesystem::path>& configuration) {
+  if (configuration) check_not_the_same({"results file", path}, {{"configuration", *configuration}});
   check_output_file(path, overwrite, /*create_folders=*/true);
+  // Another writer of the same path is refused now, before any run (a missing folder:
+  // when the file is created).
+  std::error_code ec;
+  if (std::filesystem::is_directory(folder_of(path), ec) && !checked_locks().contains(path))
+    checked_locks().emplace(path, OutputLock::acquire(path));
 }
 
 ResultsFile create_results(const std::filesystem::path& path, bool overwrite) {
   create_output_folders(path);
-  return ResultsFile::create(path, overwrite);
+  OutputLock lock;
+  if (const auto it = checked_locks().find(path); it != checked_locks().end()) {
+    lock = std::move(it->second);
+    checked_locks().erase(it);
+  }
+  return ResultsFile::create(path, overwrite, std::move(lock));
 }
 
 void report_failure(const char* program, const std::string& name, const RunResult& run) {

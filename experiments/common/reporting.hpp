@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 
 #include <filesystem>
+#include <optional>
 #include <functional>
 #include <string>
 
@@ -30,8 +31,11 @@ inline constexpr int kExitBadInput = 2;   // bad configuration, arguments or out
 int run_main(CLI::App& app, int argc, char** argv, const char* program, const std::function<int()>& body);
 
 // Before any run: the results file may be written (io/output_path.hpp; a missing
-// folder is fine when it can be created). Throws ResultsFileError.
-void check_output(const std::filesystem::path& path, bool overwrite);
+// folder is fine when it can be created), it is not the configuration the program read,
+// and no other writer holds it (io/output_lock.hpp: the lock is kept for
+// create_results). Throws ResultsFileError.
+void check_output(const std::filesystem::path& path, bool overwrite,
+                  const std::optional<std::filesystem::path>& configuration = std::nullopt);
 // Creates the missing folders of path, then the results file.
 ResultsFile create_results(const std::filesystem::path& path, bool overwrite);
 

@@ -232,6 +232,33 @@ def test_overwrite_resume_and_progress(spec_file, tmp_path, capsys):
     assert capsys.readouterr().err == ""  # progress=False prints nothing
 
 
+def test_two_threads_sweeping_onto_one_file_never_both_succeed(tmp_path):
+    # The hardening report's repro from Python: two threads, overwrite=True, one path.
+    # Each either returns the complete table or raises ResultsFileError naming the other
+    # writer; the file holds every row its sweep.runs says.
+    spec = {"integrator": {"name": "rk45"}, "sweep": {"samples": 150}}
+    out = tmp_path / "two.h5"
+    outcomes = []
+
+    def sweep():
+        try:
+            outcomes.append(len(quadsim.sweep(spec, threads=1, out=out, overwrite=True)))
+        except quadsim.ResultsFileError as e:
+            outcomes.append(str(e))
+
+    threads = [threading.Thread(target=sweep) for _ in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert 150 in outcomes, outcomes
+    for o in outcomes:
+        assert o == 150 or "is being written by this process" in o, outcomes
+    with h5py.File(out, "r") as f:
+        assert f.attrs["sweep.state"] == "complete"
+        assert len(f["sweep"]["index"]) == f.attrs["sweep.runs"] == 150
+
+
 def test_python_runs_while_a_sweep_computes():
     # Two runs of about a quarter of a second each: rk4 at h = 1e-4 over the paper scenario.
     spec = {"integrator": {"name": "rk4", "h": 1e-4}, "sweep": {"samples": 2}}
