@@ -429,6 +429,31 @@ int run_sweep(const SweepJob& job, const SweepOptions& options, RemoteWorkers* r
   lock.reset();
   release.started();  // from here on the loop below serves them
 
+  // A write that fails (a full disk) ends the sweep with the operating system's reason
+  // and what is kept: the rows flushed before it are in the file, and --resume goes on
+  // from them.
+  std::size_t rows_kept = writer->rows();
+  const auto kept_hint = [&](const ResultsIoError& e) {
+    return ResultsIoError(fmt::format("{}; {} keeps the {} rows written before it: make room and run the same "
+                                      "command with --resume",
+                                      e.what(), options.out.string(), rows_kept));
+  };
+  const auto flush_rows = [&] {
+    try {
+      writer->flush();
+    } catch (const ResultsIoError& e) {
+      throw kept_hint(e);
+    }
+    rows_kept = writer->rows();
+  };
+  const auto close_rows = [&] {
+    try {
+      writer->close();
+    } catch (const ResultsIoError& e) {
+      throw kept_hint(e);
+    }
+  };
+
   RowQueue rows;
   Progress progress = io.progress(total, done_before, !options.quiet);
   const std::size_t code_slot = number_slot(job, "status_code");
@@ -444,7 +469,11 @@ int run_sweep(const SweepJob& job, const SweepOptions& options, RemoteWorkers* r
     const auto take_in = [&](const ComputedRow& r) {
       if (r.kept) {
         const auto file_lock = io.lock_files();
-        write_kept_run(job, options.out, r.index, *r.kept);
+        try {
+          write_kept_run(job, options.out, r.index, *r.kept);
+        } catch (const ResultsIoError& e) {
+          throw kept_hint(e);
+        }
       }
       writer->append(r.row);
       progress.add(static_cast<int>(r.row.numbers[code_slot]));
@@ -464,7 +493,7 @@ int run_sweep(const SweepJob& job, const SweepOptions& options, RemoteWorkers* r
         rows.pop_all(incoming, std::chrono::milliseconds(0));
         for (const ComputedRow& r : incoming) take_in(r);
         lock = io.lock_files();
-        writer->close();
+        close_rows();
         writer.reset();
         lock.reset();
         progress.finish();
@@ -488,7 +517,7 @@ int run_sweep(const SweepJob& job, const SweepOptions& options, RemoteWorkers* r
         const double t = thread_cpu_seconds();
         {
           const auto flush_lock = io.lock_files();
-          writer->flush();
+          flush_rows();
         }
         const double cost = thread_cpu_seconds() - t;
         flush_cost = flush_cost == 0.0 ? cost : 0.8 * flush_cost + 0.2 * cost;
@@ -499,7 +528,7 @@ int run_sweep(const SweepJob& job, const SweepOptions& options, RemoteWorkers* r
     pool.join();
   }
   lock = io.lock_files();
-  writer->close();
+  close_rows();
   writer.reset();
   lock.reset();
   progress.finish();
@@ -514,6 +543,10 @@ int run_sweep(const SweepJob& job, const SweepOptions& options, RemoteWorkers* r
     report = finalize(job, options, options.threads, io, out_lock);
   } catch (const Interrupted&) {
     throw SweepInterrupted{total, total, true};
+  } catch (const ResultsIoError& e) {
+    throw ResultsIoError(fmt::format("{}; every row is in {}: make room and run the same command with --resume to "
+                                     "finish it",
+                                     e.what(), options.out.string()));
   }
   if (options.csv) {
     lock = io.lock_files();

@@ -30,9 +30,9 @@ using namespace quadsim::ensemble;
 
 namespace {
 
-// SIGINT and SIGTERM stop the sweep (docs/sweeps.md §6): the handler records the signal,
+// SIGINT, SIGTERM and SIGHUP stop the sweep (docs/sweeps.md §6): the handler records the signal,
 // the runner polls it (SweepHooks::stop_requested), keeps every finished row and stops;
-// the program then says so and exits with 128 + the signal (130, 143).
+// the program then says so and exits with 128 + the signal (130, 143, 129).
 volatile std::sig_atomic_t g_stop_signal = 0;
 extern "C" void on_stop_signal(int signal) { g_stop_signal = signal; }
 
@@ -42,6 +42,7 @@ void install_stop_handlers() {
   sigemptyset(&action.sa_mask);
   sigaction(SIGINT, &action, nullptr);
   sigaction(SIGTERM, &action, nullptr);
+  sigaction(SIGHUP, &action, nullptr);  // a closed terminal or ssh session: as SIGTERM
 }
 
 // The runner's text to stdout and stderr, its stop to the signals.
@@ -115,7 +116,7 @@ int main(int argc, char** argv) {
       return run_sweep(job, options, remote);
     } catch (const SweepInterrupted& stop) {
       const int signal = g_stop_signal;
-      const char* name = signal == SIGINT ? "SIGINT" : "SIGTERM";
+      const char* name = signal == SIGINT ? "SIGINT" : signal == SIGHUP ? "SIGHUP" : "SIGTERM";
       if (stop.finalizing)
         std::cerr << fmt::format("sweep: stopped by {} while keeping trajectories; every row is in {}: run the same "
                                  "command with --resume to finish it\n",
@@ -127,6 +128,17 @@ int main(int argc, char** argv) {
       std::fflush(nullptr);
       if (remote != nullptr) remote->abort(128 + signal);
       return 128 + signal;
+    } catch (const std::exception& e) {
+      // After the runs were handed out the other ranks wait for rank 0: they end with
+      // its exit code (run_main's: 1 for a failed write, 2 for bad input).
+      if (remote == nullptr) throw;
+      const bool io_failure = dynamic_cast<const ResultsIoError*>(&e) != nullptr;
+      const bool bad_input = !io_failure && (dynamic_cast<const ResultsFileError*>(&e) != nullptr ||
+                                             dynamic_cast<const ConfigError*>(&e) != nullptr);
+      std::cerr << "sweep: " << e.what() << "\n";
+      std::fflush(nullptr);
+      remote->abort(bad_input ? kExitBadInput : kExitRunFailed);
+      return kExitRunFailed;  // not reached
     }
   });
 #ifdef QUADSIM_WITH_MPI

@@ -282,14 +282,15 @@ TEST_F(SweepTest, ThePaperStudySpecificationIsThePaperReproduction) {
   EXPECT_EQ(read_run(ref, "run_4").state.data, read_run(killed, "run_4").state.data);
 }
 
-TEST_F(SweepTest, SigintAndSigtermStopAfterFlushing) {
+TEST_F(SweepTest, SigintSigtermAndSighupStopAfterFlushing) {
   // Runs long enough that the sweep is still running when the signal comes, even on a
   // fast machine (as in KilledSweepKeepsItsRowsAndResumes).
   const fs::path s = spec(sweep_spec(30, 40.0));
   const fs::path out = dir_ / "out.h5", ref = dir_ / "ref.h5";
   const std::vector<std::string> args = {s.string(), "--out", out.string(), "--resume"};
-  for (int signal : {SIGINT, SIGTERM}) {
-    SCOPED_TRACE(signal == SIGINT ? "SIGINT" : "SIGTERM");
+  for (int signal : {SIGINT, SIGTERM, SIGHUP}) {
+    const char* name = signal == SIGINT ? "SIGINT" : signal == SIGTERM ? "SIGTERM" : "SIGHUP";
+    SCOPED_TRACE(name);
     const std::size_t before = rows_in(out);
     const pid_t pid = spawn_sweep(args, dir_ / "log.txt");
     wait_for_rows(out, before + 15, pid);
@@ -297,7 +298,7 @@ TEST_F(SweepTest, SigintAndSigtermStopAfterFlushing) {
     EXPECT_EQ(wait_for(pid), 128 + signal);
     std::ifstream log(dir_ / "log.txt");
     const std::string text((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
-    EXPECT_NE(text.find(signal == SIGINT ? "stopped by SIGINT" : "stopped by SIGTERM"), std::string::npos) << text;
+    EXPECT_NE(text.find(std::string("stopped by ") + name), std::string::npos) << text;
     EXPECT_NE(text.find("--resume"), std::string::npos) << text;
     // Closed cleanly: an ordinary (non-SWMR) open works, and every row counted is there.
     const Hdf5Reader plain(out);

@@ -13,6 +13,8 @@
 
 #include <chrono>
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -268,6 +270,39 @@ TEST_F(Writers, ResumeOfADamagedPartialEndsAtOnceWithOneLine) {
     EXPECT_NE(o.text.find("remove it or run without --resume"), std::string::npos) << o.text;
     EXPECT_EQ(o.text.find(".get()"), std::string::npos) << o.text;
   }
+}
+
+// A full disk during a sweep: exit 1 (the input was fine), the operating system's
+// reason, the rows kept and the resume hint; with room made, --resume completes it.
+TEST_F(Writers, AFullDiskDuringASweepKeepsTheRowsAndSaysResume) {
+  const fs::path mount_point = dir_ / "small", spec = dir_ / "s.toml";
+  fs::create_directory(mount_point);
+  write_text(spec, "[integrator]\nname = \"rk45\"\n[scenario]\nt_final = 2\n[sweep]\nsamples = 3000\n");
+  const std::string out = (mount_point / "o.h5").string(), sweep = std::string(QUADSIM_BIN_DIR) + "/sweep ";
+  // detect_leaks=0: HDF5 keeps the memory of a file whose close failed.
+  const std::string script =
+      "mount -t tmpfs -o size=600k tmpfs " + mount_point.string() + " || exit 77; " +
+      "export ASAN_OPTIONS=\"${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0\"; " + sweep + spec.string() +
+      " --out " + out + " --threads 2 -q; echo \"rc=$?\"; mount -o remount,size=64m " + mount_point.string() +
+      "; " + sweep + spec.string() + " --out " + out + " --resume -q; echo \"resumed=$?\"; " +
+      "cp " + out + " " + (dir_ / "done.h5").string();
+  const std::string command = "unshare -m --propagation private sh -c '" + script + "' 2>&1";
+  FILE* pipe = ::popen(command.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  std::string text;
+  char buffer[4096];
+  while (std::fgets(buffer, sizeof buffer, pipe)) text += buffer;
+  const int status = ::pclose(pipe);
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || text.find("rc=") == std::string::npos)
+    GTEST_SKIP() << "no private tmpfs mount here (needs unshare and mount permission): " << text;
+  EXPECT_NE(text.find("rc=1\n"), std::string::npos) << text;
+  EXPECT_NE(text.find(std::strerror(ENOSPC)), std::string::npos) << text;
+  EXPECT_NE(text.find("rows written before it: make room and run the same command with --resume"), std::string::npos)
+      << text;
+  EXPECT_EQ(text.find("keeps the 0 rows"), std::string::npos) << "room for a few flushes: " << text;
+  EXPECT_EQ(text.find(".get()"), std::string::npos) << text;
+  EXPECT_NE(text.find("resumed=0"), std::string::npos) << text;
+  EXPECT_EQ(SummaryTableReader(dir_ / "done.h5").rows(), 3000u);
 }
 
 }  // namespace
