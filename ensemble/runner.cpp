@@ -176,7 +176,8 @@ void WorkerPool::join() {
 void check_output(const SweepOptions& o) {
   if (o.resume && o.overwrite)
     throw ConfigError("--resume continues the sweep in the file, --overwrite replaces it: give one of them");
-  if (o.threads < 1) throw ConfigError(fmt::format("--threads {}: expected an integer >= 1", o.threads));
+  if (o.threads < 1)
+    throw ConfigError(fmt::format("--threads {}: expected an integer >= 1, or 0 for every core", o.threads));
   if (std::filesystem::exists(o.out) && !o.resume && !o.overwrite)
     throw ResultsFileError(fmt::format("{} exists; pass --resume to continue its sweep or --overwrite to replace it",
                                        o.out.string()));

@@ -300,15 +300,15 @@ int main(int argc, char** argv) {
   app.add_option("--integrators", integrators_arg,
                  "comma-separated integrator settings (default cvode_bdf,cvode_adams,rk45,rk4_h1e-3,rk4_h1e-4)")
       ->delimiter(',');
-  app.add_option("--threads", threads, "cells run at once (default: the available cores)")->check(CLI::PositiveNumber);
+  app.add_option("--threads", threads, "cells run at once (default: the available cores)")->check(positive_number());
   app.add_option("--max-steps", max_steps,
                  "accepted-step budget of every cell (default: the configuration's step budget, which the references keep; 20000 "
                  "with --quick)")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number());
   app.add_option("--cell-time-budget", cell_budget,
                  "wall-time budget of every cell and reference in s (default 120); beyond it the run ends with status "
                  "TIME_BUDGET")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number());
   return run_main(app, argc, argv, "chattering_study", [&] {
     Scenario start;
     if (quick && !orders) start.t_final = 4.0;

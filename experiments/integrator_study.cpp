@@ -202,7 +202,7 @@ int main(int argc, char** argv) {
                  "rtol of the cvode_bdf reference run, atol = rtol * 1e-2 (default 1e-12, docs/model.md §10)");
   app.add_option("--threads", threads,
                  "runs at once (default 1: each run's wall time, part of the cost it reports, measured alone)")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number());
   add_common_options(app, common, kOut | kFigures | kOverwrite | kCompression | kNoPlots, texts);
   return run_main(app, argc, argv, "integrator_study", [&] {
     const config::LoadedConfig base = config::load_config(common.config_file(), common.overrides);

@@ -81,7 +81,7 @@ int main(int argc, char** argv) {
                      kConfigFile | kSet | kOut | kFigures | kOverwrite | kCompression | kNoPlots, texts);
   app.add_option("--threads", threads, "runs at once (default: the available cores; 1: one after the other, with a "
                                        "progress line on a terminal)")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number());
   app.add_flag("--no-event-run", no_event_run,
                "skip the extra run of the ideal sign controller in event mode (nominal_sign_event)");
   return run_main(app, argc, argv, "paper_reproduction", [&] {

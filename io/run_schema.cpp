@@ -2,7 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
+#include <string_view>
 
 #include "controllers/smc_params.hpp"
 
@@ -59,10 +61,61 @@ Table read_table(const Hdf5Reader& file, const std::string& path) {
 
 }  // namespace
 
+namespace {
+
+// Well-formed UTF-8 (no overlong forms, surrogates or code points above U+10FFFF): HDF5
+// stores the names as UTF-8 and every reader (h5py, quadsim.load) decodes them.
+bool valid_utf8(std::string_view s) {
+  for (std::size_t i = 0; i < s.size();) {
+    const auto lead = static_cast<unsigned char>(s[i]);
+    std::size_t n = 0;  // continuation bytes
+    unsigned long cp = 0;
+    if (lead < 0x80) {
+      ++i;
+      continue;
+    }
+    if ((lead & 0xE0) == 0xC0) {
+      n = 1;
+      cp = lead & 0x1Fu;
+    } else if ((lead & 0xF0) == 0xE0) {
+      n = 2;
+      cp = lead & 0x0Fu;
+    } else if ((lead & 0xF8) == 0xF0) {
+      n = 3;
+      cp = lead & 0x07u;
+    } else {
+      return false;
+    }
+    if (i + n >= s.size()) return false;
+    for (std::size_t k = 1; k <= n; ++k) {
+      const auto c = static_cast<unsigned char>(s[i + k]);
+      if ((c & 0xC0) != 0x80) return false;
+      cp = (cp << 6) | (c & 0x3Fu);
+    }
+    constexpr unsigned long kSmallest[] = {0, 0x80, 0x800, 0x10000};  // by continuation bytes
+    if (cp < kSmallest[n] || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return false;
+    i += n + 1;
+  }
+  return true;
+}
+
+}  // namespace
+
+void check_run_name(const std::string& run_name) {
+  const bool control = std::any_of(run_name.begin(), run_name.end(),
+                                   [](char c) { return static_cast<unsigned char>(c) < 0x20 || c == 0x7F; });
+  const bool printable = !control && valid_utf8(run_name);
+  if (run_name.empty() || run_name.find('/') != std::string::npos || run_name == "." || run_name == ".." || !printable)
+    throw ResultsFileError(fmt::format(
+        "invalid run name {}: expected a non-empty UTF-8 name without '/', NUL or other control characters, other "
+        "than '.' and '..'",
+        printable ? "'" + run_name + "'"
+                  : fmt::format("of {} bytes with {}", run_name.size(), control ? "a control character" : "bytes that are not UTF-8")));
+}
+
 RunStreamWriter::RunStreamWriter(ResultsFile& file, std::string run_name, bool with_steps, bool write_events)
     : file_(file), group_("/runs/" + run_name), with_steps_(with_steps), write_events_(write_events) {
-  if (run_name.empty() || run_name.find('/') != std::string::npos || run_name == "." || run_name == "..")
-    throw ResultsFileError(fmt::format("invalid run name '{}' (non-empty, no '/')", run_name));
+  check_run_name(run_name);
   if (file.exists(group_))
     throw ResultsFileError(fmt::format("run '{}' already exists in {}:{}", run_name, file.final_path().string(), group_));
 }

@@ -20,6 +20,11 @@ namespace quadsim {
 void write_run(ResultsFile& file, const std::string& run_name, const RunResult& run, const Attributes& run_attributes,
                bool write_events = false);
 
+// A run's group name: non-empty well-formed UTF-8, no '/', NUL or other control
+// character, not "." or "..". Throws ResultsFileError otherwise (the writers check it
+// before they write anything).
+void check_run_name(const std::string& run_name);
+
 // Writes one run as it is recorded (a RunSink for simulate(): streamed results). The
 // datasets are extendible and grow by chunks; the file holds the same values as
 // write_run writes at the end (write_run is this writer given the whole run at once).

@@ -168,7 +168,7 @@ def sweep(
     """Runs a sweep as the sweep binary does; its summary table, one row per run by index.
 
     spec is a TOML file path (os.PathLike, or a str without a line break), TOML text (a
-    str with a line break) or a nested dict with a "sweep" table. threads=None uses every
+    str with a line break) or a nested dict with a "sweep" table. threads=None (or 0) uses every
     core; out= also writes the binary's HDF5 file (the DataFrame is read back from it;
     an existing file needs overwrite=True or resume=True, else FileExistsError);
     progress=True prints the binary's progress lines on sys.stderr. A bad specification

@@ -598,8 +598,14 @@ void save_runs(const std::filesystem::path& path, const std::vector<std::pair<st
                bool overwrite) {
   if (runs.empty()) throw py::value_error("save: no runs to write");
   std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    raise(PyExc_IsADirectoryError, fmt::format("{} is a directory: give a file name in it", path.string()));
   if (!overwrite && std::filesystem::exists(path, ec))
     raise(PyExc_FileExistsError, fmt::format("{} exists; pass overwrite=True to replace it", path.string()));
+  for (const auto& [name, run] : runs) check_run_name(name);
+  // Missing folders are made, as every binary makes them (a writable ancestor needed).
+  check_output_file(path, overwrite, /*create_folders=*/true);
+  create_output_folders(path);
   ResultsFile file = ResultsFile::create(path, overwrite);
   // The file's configuration is the first run's (docs/results_format.md §5); every run
   // carries its own under its section.key attributes.
@@ -614,6 +620,8 @@ void save_runs(const std::filesystem::path& path, const std::vector<std::pair<st
 
 py::dict load_runs(const std::filesystem::path& path) {
   std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    raise(PyExc_IsADirectoryError, fmt::format("{} is a directory, not a results file", path.string()));
   if (!std::filesystem::is_regular_file(path, ec))
     raise(PyExc_FileNotFoundError, fmt::format("{}: no such results file", path.string()));
   const Hdf5Reader file(path);
@@ -801,8 +809,10 @@ py::object sweep_specification(const py::object& spec, std::optional<long> threa
                                const std::optional<std::filesystem::path>& out, bool progress, bool overwrite,
                                bool resume) {
   // The checks of the sweep binary, in its order: output, then the specification.
-  if (threads && *threads < 1)
-    throw ConfigError(fmt::format("threads = {}: expected an integer >= 1 (None: every core)", *threads));
+  // As the sweep binary's --threads: 0 (or None) is every core.
+  if (threads && *threads < 0)
+    throw ConfigError(fmt::format("threads = {}: expected an integer >= 1, or 0 (or None) for every core", *threads));
+  if (threads && *threads == 0) threads.reset();
   if (!out && resume) throw ConfigError("resume=True continues the sweep of a file: give it as out=");
   if (out) {
     if (resume && overwrite)
@@ -1144,14 +1154,30 @@ sweep.* attributes (axes, fingerprint, runs, cells, samples, seed, state, spec) 
   m.def(
       "save",
       [](const std::filesystem::path& path, py::object runs, bool overwrite) {
+        // Each item a Run, each key a str: a TypeError that names the item otherwise.
+        const auto run_of = [](const py::handle& v, const std::string& where) {
+          if (!py::isinstance<Run>(v))
+            throw py::type_error(fmt::format("quadsim.save: {} is {}, not a quadsim.Run", where,
+                                             py::str(py::type::handle_of(v).attr("__name__")).cast<std::string>()));
+          return v.cast<Run>().data;
+        };
         std::vector<std::pair<std::string, RunPtr>> list;
         if (PyDict_Check(runs.ptr())) {
-          for (auto [k, v] : runs.cast<py::dict>()) list.emplace_back(k.cast<std::string>(), v.cast<Run>().data);
-        } else {
+          for (auto [k, v] : runs.cast<py::dict>()) {
+            if (!PyUnicode_Check(k.ptr()))
+              throw py::type_error(fmt::format("quadsim.save: the run names are str; got {}",
+                                               py::repr(k).cast<std::string>()));
+            const std::string name = k.cast<std::string>();
+            list.emplace_back(name, run_of(v, fmt::format("runs['{}']", name)));
+          }
+        } else if (py::isinstance<py::iterable>(runs) && !py::isinstance<Run>(runs)) {
+          std::size_t i = 0;
           for (auto v : runs) {
-            const RunPtr run = v.cast<Run>().data;
+            const RunPtr run = run_of(v, fmt::format("runs[{}]", i++));
             list.emplace_back(run_label(run), run);
           }
+        } else {
+          throw py::type_error("quadsim.save: runs is {name: Run} or a list of Runs (one Run: Run.save)");
         }
         save_runs(path, list, overwrite);
       },
@@ -1169,7 +1195,7 @@ cost, wall times) as int64, float64 or str; units and docs in DataFrame.attrs.
 spec     a TOML file path (os.PathLike, or a str without a line break), TOML text (a str
          with a line break) or a nested dict {"scenario": {...}, "sweep": {"samples": 4,
          "grid": {"scenario.disturbance_amplitude": [0.0, 2.0]}, "random": {...}}}
-threads  worker threads (None: every core)
+threads  worker threads (None or 0: every core, as the binary's --threads 0)
 out      also write the sweep binary's HDF5 file there (rows flushed as runs complete);
          the DataFrame is then read back from it
 progress print the binary's progress and summary lines on sys.stderr

@@ -305,5 +305,43 @@ TEST_F(Writers, AFullDiskDuringASweepKeepsTheRowsAndSaysResume) {
   EXPECT_EQ(SummaryTableReader(dir_ / "done.h5").rows(), 3000u);
 }
 
+// Counts and budgets that must be positive are refused in one short line (CLI11's own
+// check printed its range with the largest double in 309 digits); a run name readers
+// could not decode (a control character, bytes that are not UTF-8) is refused before the
+// run; --threads agrees between sweep and Python (0: every core; tests/python).
+TEST_F(Writers, BadCountsAndNamesAreOneShortLine) {
+  const std::string out = " --out " + (dir_ / "x.h5").string();
+  struct Case {
+    const char* program;
+    std::string args, message;
+  };
+  const std::vector<Case> cases = {
+      {"chattering_study", "--threads 0", "--threads: expected a number > 0, got 0"},
+      {"chattering_study", "--max-steps 0", "--max-steps: expected a number > 0, got 0"},
+      {"chattering_study", "--cell-time-budget -1", "--cell-time-budget: expected a number > 0, got -1"},
+      {"paper_reproduction", "--threads 0", "--threads: expected a number > 0, got 0"},
+      {"integrator_study", "--threads 0", "--threads: expected a number > 0, got 0"},
+      {"simulate", "--run-name $'a\\tb'" + out, "invalid run name of 3 bytes with a control character"},
+      {"simulate", "--run-name $'\\xff\\xfe'" + out, "invalid run name of 2 bytes with bytes that are not UTF-8"},
+      {"sweep", "/dev/null --threads -1" + out, "--threads -1: expected an integer >= 1, or 0 for every core"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(std::string(c.program) + " " + c.args);
+    // bash for the $'...' quoting of the bytes
+    const std::string cmd = "bash -c \"" + std::string(QUADSIM_BIN_DIR) + "/" + c.program + " " + c.args + "\" 2>&1";
+    std::string text;
+    FILE* pipe = ::popen(cmd.c_str(), "r");
+    ASSERT_NE(pipe, nullptr);
+    char buffer[4096];
+    while (std::fgets(buffer, sizeof buffer, pipe)) text += buffer;
+    const int status = ::pclose(pipe);
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 2) << text;
+    EXPECT_NE(text.find(c.message), std::string::npos) << text;
+    EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 1) << text;
+    EXPECT_LT(text.size(), 220u) << text;
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "x.h5"));
+}
+
 }  // namespace
 }  // namespace quadsim::testing

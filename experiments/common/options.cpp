@@ -29,4 +29,14 @@ void add_common_options(CLI::App& app, CommonOptions& o, unsigned which, const O
   if (which & kQuiet) app.add_flag("-q,--quiet", o.quiet, texts.quiet);
 }
 
+CLI::Validator positive_number() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        double value = 0.0;
+        if (!CLI::detail::lexical_cast(text, value)) return "expected a number, got '" + text + "'";
+        return value > 0.0 ? std::string() : "expected a number > 0, got " + text;
+      },
+      "> 0");
+}
+
 }  // namespace quadsim::cli

@@ -54,4 +54,9 @@ struct OptionTexts {
 // value it has as the default.
 void add_common_options(CLI::App& app, CommonOptions& options, unsigned which, const OptionTexts& texts = {});
 
+// The check of a count or budget that must be > 0, with a message of one short line
+// ("expected a number > 0, got 0"): CLI::PositiveNumber's names its range, whose upper
+// end is the largest double written out in 309 digits.
+CLI::Validator positive_number();
+
 }  // namespace quadsim::cli

@@ -204,8 +204,13 @@ def test_bad_dict_raises_the_binary_message_without_location(case, spec, write_t
 
 
 def test_arguments_are_checked_before_any_run(spec_file, tmp_path):
-    with pytest.raises(quadsim.ConfigError, match="threads = 0: expected an integer >= 1"):
-        quadsim.sweep(spec_file, threads=0)
+    # As the binary's --threads: 0 is every core, a negative count is refused with the
+    # binary's words.
+    with pytest.raises(quadsim.ConfigError, match=r"threads = -1: expected an integer >= 1, or 0 \(or None\) for every"):
+        quadsim.sweep(spec_file, threads=-1)
+    binary = subprocess.run([f"{BIN_DIR}/sweep", str(spec_file), "--out", str(tmp_path / "t.h5"), "--threads", "-1"],
+                            capture_output=True, text=True)
+    assert binary.returncode == 2 and "--threads -1: expected an integer >= 1, or 0 for every core" in binary.stderr
     with pytest.raises(TypeError):
         quadsim.sweep(42)
     with pytest.raises(quadsim.ConfigError, match="cannot read the sweep specification"):
