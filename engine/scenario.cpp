@@ -212,6 +212,21 @@ void validate(const Scenario& s) {
     throw ConfigError(
         "controller.delay_samples = 1: expected controller.sample_rate > 0 (a delay of one sample needs a sampled "
         "controller)");
+  // Each sample restarts the integration (one step at least): a rate whose samples
+  // alone exceed the step budget is a typo, or a run of hours; refused with the numbers.
+  if (c.sample_rate > 0.0) {
+    const double samples = std::floor(s.t_final * c.sample_rate) + 1.0;
+    const double steps = o.max_steps > 0 ? static_cast<double>(o.max_steps)
+                                         : std::ceil(s.max_steps_per_second * std::max(s.t_final, 1.0));
+    if (samples > steps)
+      throw ConfigError(fmt::format(
+          "controller.sample_rate = {}: {:.6g} samples over scenario.t_final = {} s, each at least one integrator "
+          "step, above the step budget of {:.6g} ({}); lower the rate or raise the budget",
+          format_double(c.sample_rate), samples, format_double(s.t_final), steps,
+          o.max_steps > 0 ? "integrator.max_steps"
+                          : fmt::format("integrator.max_steps_per_second = {} x t_final",
+                                        format_double(s.max_steps_per_second))));
+  }
   if (c.sample_rate > 0.0 && c.switching_mode == SwitchingMode::kEvent)
     throw ConfigError(fmt::format(
         "controller.sample_rate = {}: the sampled controller evaluates sw(S) at the samples and needs no event mode; "
