@@ -56,11 +56,45 @@ void flatten(const toml::table& table, const std::string& prefix, const std::str
   }
 }
 
+// The key a path sets, through an alias to the key it stands for.
+const ScenarioKey* target_of(const ScenarioKey* key) {
+  if (key == nullptr || !key->is_alias()) return key;
+  const std::optional<KeyPath> target = parse_key_path(key->alias_of);
+  return target ? target->key : key;
+}
+
+// A --set of a key that an axis sets: the axis would win in every run, and the --set
+// would change nothing without a word. Refused, naming both.
+void refuse_overrides_of_axes(const SweepSpec& spec, const std::vector<std::string>& overrides) {
+  for (const std::string& o : overrides) {
+    std::string key = o.substr(0, o.find('='));
+    key.erase(0, key.find_first_not_of(" \t"));
+    key.erase(key.find_last_not_of(" \t") + 1);
+    const std::optional<KeyPath> set = parse_key_path(key);
+    if (!set) continue;  // the configuration layer has refused an unknown key already
+    const auto overlaps = [&](const KeyPath& axis) {
+      return target_of(axis.key) == target_of(set->key) &&
+             (axis.element < 0 || set->element < 0 || axis.element == set->element);
+    };
+    const auto refuse = [&](const std::string& axis) {
+      throw ConfigError(fmt::format("--set {}: {} is also set by the sweep's axis {}, which wins in every run; remove "
+                                    "the --set or the axis",
+                                    o, set->name(), axis));
+    };
+    for (const GridAxis& g : spec.grid)
+      for (const auto& level : g.levels)
+        for (const Setting& setting : level)
+          if (overlaps(setting.path)) refuse(g.variant ? "sweep.variants" : "sweep.grid." + g.name);
+    for (const RandomAxis& r : spec.random)
+      if (overlaps(r.path)) refuse("sweep.random." + r.path.name());
+  }
+}
+
 int integer_of(const toml::node& node, const std::string& name, long min, const std::string& origin) {
   const auto* i = node.as_integer();
   if (!i || i->get() < min || i->get() > std::numeric_limits<int>::max())
-    throw ConfigError(fmt::format("{}{} = {}: expected an integer >= {}", where_of(node, origin), name, node_text(node),
-                                  min));
+    throw ConfigError(fmt::format("{}{} = {}: expected an integer from {} to {}", where_of(node, origin), name,
+                                  node_text(node), min, std::numeric_limits<int>::max()));
   return static_cast<int>(i->get());
 }
 
@@ -296,6 +330,7 @@ SweepConfig load_sweep_config(const std::string& text, const std::string& origin
     std::sort(entries.begin(), entries.end(), [](const Entry& a, const Entry& b) { return before(a.position, b.position); });
     for (const Entry& e : entries) spec.random.push_back(random_axis(e, origin));
   }
+  refuse_overrides_of_axes(spec, overrides);
   try {
     check(spec);
   } catch (const ConfigError& e) {

@@ -212,20 +212,28 @@ void validate(const Scenario& s) {
     throw ConfigError(
         "controller.delay_samples = 1: expected controller.sample_rate > 0 (a delay of one sample needs a sampled "
         "controller)");
-  // Each sample restarts the integration (one step at least): a rate whose samples
-  // alone exceed the step budget is a typo, or a run of hours; refused with the numbers.
+  // Each sample restarts the integration (one step at least). The automatic step budget
+  // grows by one step per sample (step_budget), up to kSampledBudgetGrowth times its own
+  // size: beyond that a rate is a typo or a run of hours (controller.sample_rate = 1e9
+  // would budget 1e10 steps), refused with the numbers. A budget given as
+  // integrator.max_steps must hold one step per sample.
   if (c.sample_rate > 0.0) {
+    constexpr double kSampledBudgetGrowth = 10.0;
     const double samples = std::floor(s.t_final * c.sample_rate) + 1.0;
-    const double steps = o.max_steps > 0 ? static_cast<double>(o.max_steps)
-                                         : std::ceil(s.max_steps_per_second * std::max(s.t_final, 1.0));
-    if (samples > steps)
+    const double own = std::ceil(s.max_steps_per_second * std::max(s.t_final, 1.0));
+    if (o.max_steps > 0 && samples > static_cast<double>(o.max_steps))
       throw ConfigError(fmt::format(
           "controller.sample_rate = {}: {:.6g} samples over scenario.t_final = {} s, each at least one integrator "
-          "step, above the step budget of {:.6g} ({}); lower the rate or raise the budget",
-          format_double(c.sample_rate), samples, format_double(s.t_final), steps,
-          o.max_steps > 0 ? "integrator.max_steps"
-                          : fmt::format("integrator.max_steps_per_second = {} x t_final",
-                                        format_double(s.max_steps_per_second))));
+          "step, above the step budget integrator.max_steps = {}; lower the rate or raise the budget",
+          format_double(c.sample_rate), samples, format_double(s.t_final), o.max_steps));
+    if (o.max_steps == 0 && samples > kSampledBudgetGrowth * own)
+      throw ConfigError(fmt::format(
+          "controller.sample_rate = {}: {:.6g} samples over scenario.t_final = {} s, each at least one integrator "
+          "step; the step budget grows by one step per sample up to {:g} x its own {:.6g} "
+          "(integrator.max_steps_per_second = {} x t_final); lower the rate, or set integrator.max_steps to the steps "
+          "the run may take",
+          format_double(c.sample_rate), samples, format_double(s.t_final), kSampledBudgetGrowth, own,
+          format_double(s.max_steps_per_second)));
   }
   if (c.sample_rate > 0.0 && c.switching_mode == SwitchingMode::kEvent)
     throw ConfigError(fmt::format(

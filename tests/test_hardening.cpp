@@ -468,12 +468,12 @@ TEST_F(Hardening, AbsurdSizesAreRefusedWithTheSize) {
   EXPECT_TRUE(entries(dir_).empty());
 }
 
-// A sampling rate whose samples alone exceed the step budget (each sample restarts the
-// integration): refused up front with the numbers, in every program that reads a
-// configuration; the sweep refuses the draw before any run.
+// A sampling rate the step budget cannot serve (each sample restarts the integration: at
+// most ten times the budget's own steps, or integrator.max_steps when given): refused up
+// front with the numbers, in every program that reads a configuration.
 TEST_F(Hardening, ASampleRateTheStepBudgetCannotServeIsRefused) {
   for (const std::string args : {"--set controller.sample_rate=1e9",
-                                 "--set controller.sample_rate=50000 --set scenario.t_final=20",
+                                 "--set controller.sample_rate=600000 --set scenario.t_final=20",
                                  "--set controller.sample_rate=2000 --set integrator.max_steps=1000"}) {
     const auto start = std::chrono::steady_clock::now();
     const Completed c = run("simulate", args + " --out " + out().string());
@@ -481,7 +481,7 @@ TEST_F(Hardening, ASampleRateTheStepBudgetCannotServeIsRefused) {
     EXPECT_EQ(c.exit_code, 2) << args << ": " << c.err;
     EXPECT_EQ(c.err_lines(), 1u) << c.err;
     EXPECT_NE(c.err.find("samples over scenario.t_final"), std::string::npos) << c.err;
-    EXPECT_NE(c.err.find("above the step budget of"), std::string::npos) << c.err;
+    EXPECT_NE(c.err.find("step budget"), std::string::npos) << c.err;
   }
   const Completed paper = run("paper_reproduction", "--set controller.sample_rate=1e9 --no-plots --out " + out().string());
   EXPECT_EQ(paper.exit_code, 2) << paper.err;

@@ -52,8 +52,10 @@ TEST_F(SweepTest, BadSpecificationsExitTwoWithOneLineAndNoFile) {
       {"unknown key of [sweep]", base + "[sweep]\nsample = 3\n", "unknown key 'sweep.sample' (did you mean 'sweep.samples'?)"},
       {"unknown configuration key", "[scenario]\nt_finale = 1.0\n[sweep]\n", "unknown key 'scenario.t_finale'"},
       {"empty axis", base + "[sweep]\n[sweep.grid]\n\"vehicle.m\" = []\n", "sweep.grid.vehicle.m: an empty list"},
-      {"zero count", base + "[sweep]\nsamples = 0\n", "sweep.samples = 0: expected an integer >= 1"},
-      {"negative count", base + "[sweep]\nsamples = -4\n", "sweep.samples = -4: expected an integer >= 1"},
+      {"zero count", base + "[sweep]\nsamples = 0\n", "sweep.samples = 0: expected an integer from 1 to 2147483647"},
+      {"negative count", base + "[sweep]\nsamples = -4\n", "sweep.samples = -4: expected an integer from 1 to 2147483647"},
+      {"count beyond the limit", base + "[sweep]\nsamples = 1000000000000\n",
+       "sweep.samples = 1000000000000: expected an integer from 1 to 2147483647"},
       {"enumeration drawn at random",
        base + "[sweep]\n[sweep.random]\n\"controller.switching\" = { distribution = \"uniform\", low = 0, high = 1 }\n",
        "an enumeration cannot be drawn"},
@@ -98,6 +100,27 @@ TEST_F(SweepTest, BadSpecificationsExitTwoWithOneLineAndNoFile) {
     for (const auto& entry : fs::directory_iterator(dir_))
       EXPECT_EQ(entry.path().extension(), ".toml") << "left behind: " << entry.path();
   }
+}
+
+// A --set of a key an axis sets (the axis would win in every run, the --set changing
+// nothing without a word) is refused, naming both; a --set of another element is not.
+TEST_F(SweepTest, ASetOfASweptKeyIsRefused) {
+  const fs::path s = spec(sweep_spec(1, 0.5));
+  const std::string out = " --out " + (dir_ / "o.h5").string() + " -q";
+  for (const auto& [set, axis] : std::vector<std::pair<std::string, std::string>>{
+           {"controller.c[3]=3", "sweep.random.controller.c[3]"},
+           {"uncertainty.mass_scale=1.1", "sweep.random.uncertainty.mass_scale"},
+           {"scenario.disturbance_amplitude=1", "sweep.grid.scenario.disturbance_amplitude"},
+           {"controller.reaching_law=nominal", "sweep.variants"}}) {
+    SCOPED_TRACE(set);
+    const ProgramOutput o = sweep(s.string() + " --set " + set + out);
+    EXPECT_EQ(o.exit_code, 2) << o.text;
+    EXPECT_NE(o.text.find("is also set by the sweep's axis " + axis + ", which wins in every run"), std::string::npos)
+        << o.text;
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "o.h5"));
+  const ProgramOutput other = sweep(s.string() + " --set controller.c[2]=3" + out);
+  EXPECT_EQ(other.exit_code, 0) << other.text;
 }
 
 TEST_F(SweepTest, ExistingFileNeedsResumeOrOverwrite) {
