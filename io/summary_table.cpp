@@ -257,6 +257,10 @@ SummaryTableWriter SummaryTableWriter::create(const std::filesystem::path& final
           QUADSIM_H5_CHECK(H5Pset_deflate(dcpl.get(), kDeflateLevel), w);
         }
       }
+      // A checksum per chunk (Fletcher-32): a row overwritten on disk after a kill is
+      // found when --resume reads it back (H5Dread fails: the file is damaged) instead of
+      // being carried into the final table (docs/results_format.md §7.3).
+      if (H5Zfilter_avail(H5Z_FILTER_FLETCHER32) > 0) QUADSIM_H5_CHECK(H5Pset_fletcher32(dcpl.get()), w);
       DatasetHandle ds(check_id(H5Dcreate2(group.get(), c.name.c_str(), type, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
                         "H5Dcreate2", w));
       Attributes attrs = {{"units", c.unit}, {"doc", c.doc}};

@@ -208,8 +208,9 @@ TEST_F(Writers, NoOutputReplacesAFileWithoutOverwriteOrAnInput) {
 }
 
 // --resume of a killed partial that was damaged afterwards (truncated, or 64 bytes
-// overwritten): exit 2 within seconds (HDF5's metadata retries would sleep for minutes),
-// one line that says the file is damaged and what to do, no C++ call text.
+// overwritten in its metadata or in its rows): exit 2 within seconds (HDF5's metadata
+// retries would sleep for minutes), one line that says the file is damaged and what to
+// do, no C++ call text.
 TEST_F(Writers, ResumeOfADamagedPartialEndsAtOnceWithOneLine) {
   const fs::path spec = dir_ / "k.toml";
   write_text(spec, "[integrator]\nname = \"rk45\"\n[scenario]\nt_final = 40\n[sweep]\nsamples = 400\n");
@@ -236,7 +237,9 @@ TEST_F(Writers, ResumeOfADamagedPartialEndsAtOnceWithOneLine) {
       {"truncated to 5000 B", [](const fs::path& f) { fs::resize_file(f, 5000); }},
       {"truncated near its end", [size](const fs::path& f) { fs::resize_file(f, size - 1000); }},
       {"64 bytes overwritten at 1000", poke(1000)},
+      {"64 bytes overwritten at a third", poke(size / 3)},
       {"64 bytes overwritten in the middle", poke(size / 2)},
+      {"64 bytes overwritten near the end", poke(size - 3000)},
   };
   for (const Damage& d : damages) {
     SCOPED_TRACE(d.name);
@@ -258,12 +261,8 @@ TEST_F(Writers, ResumeOfADamagedPartialEndsAtOnceWithOneLine) {
     }
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     EXPECT_LT(seconds, 20.0);
-    if (o.exit_code == 0) {
-      // Damage HDF5 cannot see (inside the rows' raw data, docs/results_format.md §7.3)
-      // resumes; every row is there.
-      EXPECT_EQ(SummaryTableReader(f).rows(), 400u);
-      continue;
-    }
+    // Also damage inside the rows' raw data: each chunk of a partial file has a
+    // checksum (docs/results_format.md §7.3).
     EXPECT_EQ(o.exit_code, 2) << o.text;
     EXPECT_EQ(std::count(o.text.begin(), o.text.end(), '\n'), 1) << o.text;
     EXPECT_TRUE(o.text.find("damaged") != std::string::npos) << o.text;
