@@ -485,14 +485,20 @@ int run_sweep(const SweepJob& job, const SweepOptions& options, RemoteWorkers* r
     double flush_cost = 0.0;
     while (received < expected || (remote && !remote->finished())) {
       if (io.stop_requested()) {
-        // No run starts any more; the local runs in progress finish and their rows are
-        // kept with the others (remote ranks' rows in flight are not waited for: the
-        // caller ends them, RemoteWorkers::abort).
+        // No run starts any more; the runs in progress finish, here and on the other
+        // processes, and their rows are kept with the others; then every process ends
+        // normally (the caller's exit code is 128 + the signal on all of them).
         work.stop();
+        if (remote) remote->stop();
         pool.join();
         incoming.clear();
         rows.pop_all(incoming, std::chrono::milliseconds(0));
         for (const ComputedRow& r : incoming) take_in(r);
+        while (remote && !remote->finished()) {
+          incoming.clear();
+          if (!remote->poll(work, incoming)) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+          for (const ComputedRow& r : incoming) take_in(r);
+        }
         lock = io.lock_files();
         close_rows();
         writer.reset();

@@ -120,6 +120,9 @@ class RemoteWorkers {
   virtual bool poll(WorkQueue& work, std::vector<ComputedRow>& rows) = 0;
   // Every other process has been told there is no more work and has finished.
   virtual bool finished() const = 0;
+  // Tells every other process to start no more runs: each finishes the runs it has in
+  // progress, sends their rows and finishes (then poll() until finished()).
+  virtual void stop() = 0;
   // Ends every process (after an interruption), with this exit code: for the caller,
   // after run_sweep threw SweepInterrupted.
   [[noreturn]] virtual void abort(int exit_code) = 0;

@@ -126,7 +126,8 @@ int main(int argc, char** argv) {
                                  "with --resume to continue\n",
                                  name, stop.done, stop.total, options.out.string());
       std::fflush(nullptr);
-      if (remote != nullptr) remote->abort(128 + signal);
+      // The other ranks were stopped with this one and have finished (run_sweep): all
+      // end normally, and mpirun exits with this code.
       return 128 + signal;
     } catch (const std::exception& e) {
       // After the runs were handed out the other ranks wait for rank 0: they end with

@@ -3,9 +3,10 @@
 (scripts/slurm_local.sh) runs experiments/slurm/sweep.sbatch
 
 1. with two tasks (two MPI ranks): its table is the threaded run's, row for row;
-2. with a time limit shorter than the sweep: Slurm's SIGTERM ahead of the limit stops the
-   sweep, which flushes its rows; the script requeues the job, which resumes until the
-   sweep is complete: the same table again.
+2. with two tasks and a time limit shorter than the sweep: Slurm's SIGTERM ahead of the
+   limit stops the sweep (rank 0 stops the other rank, keeps its rows, closes its file,
+   and the job exits 143); the script requeues the job, which resumes until the sweep is
+   complete: the same table again.
 
 Where Slurm cannot start (not root, packages missing) the test says why in one line and
 exits 77, which CTest reports as skipped (SKIP_RETURN_CODE), never as passed.
@@ -130,7 +131,7 @@ def main():
 
         # 2. A time limit shorter than the sweep: SIGTERM ahead of it, requeue, resume.
         limited = work / "time_limited.h5"
-        p = run(["sbatch", "--parsable", "--ntasks=1", "--cpus-per-task=1", "--time=1", "--signal=B:TERM@59",
+        p = run(["sbatch", "--parsable", "--ntasks=2", "--cpus-per-task=1", "--ntasks-per-node=2", "--time=1", "--signal=B:TERM@59",
                  f"--output={work}/time_limited-%j.log", "--open-mode=append", f"--chdir={work}", script,
                  specs["long"], limited], env=env)
         if p.returncode != 0:
@@ -144,6 +145,10 @@ def main():
             failures.append(f"time limit: job {job} ended {state}:\n{log}")
         elif "stopped by SIGTERM" not in log or restarts < 1:
             failures.append(f"time limit: the job was not stopped and requeued (restarts {restarts}):\n{log}")
+        elif "sweep: stopped by SIGTERM after" not in log or "(mpirun exit 143)" not in log:
+            # The sweep's own line (rank 0 kept its rows and closed its file, the other
+            # rank stopped with it) and the job's exit code.
+            failures.append(f"time limit: the sweep did not stop itself and exit 143:\n{log}")
         elif (why := same_table(threaded["long"], limited)) is not None:
             failures.append(f"time limit: {why}")
         else:

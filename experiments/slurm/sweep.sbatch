@@ -30,12 +30,15 @@ mpi=(--bind-to none)
 if [ "$(id -u)" -eq 0 ]; then mpi+=(--allow-run-as-root); fi
 echo "quadsim-sweep: job ${SLURM_JOB_ID:-?} (restart ${SLURM_RESTART_COUNT:-0}): ${SLURM_NTASKS:-1} rank(s) x ${SLURM_CPUS_PER_TASK:-1} thread(s)"
 
-# SIGTERM to this script (Slurm's, ahead of the time limit) goes on to mpirun and so to
-# every rank: rank 0 flushes its rows and exits with 143.
+# SIGTERM to this script (Slurm's, ahead of the time limit) goes on to the ranks mpirun
+# started on this host, rank 0 among them: rank 0 stops starting runs, stops the other
+# ranks (wherever they are), keeps every finished row, closes its file and says so; every
+# rank ends normally and mpirun exits with 143. (SIGTERM to mpirun itself makes Open MPI
+# kill the ranks a second later, before rank 0 may have closed the file, and exit 1.)
 mpirun "${mpi[@]}" "$bin/sweep" "$spec" --out "$out" --resume --threads "${SLURM_CPUS_PER_TASK:-1}" &
 pid=$!
 stopped=0
-trap 'stopped=1; kill -TERM "$pid" 2>/dev/null' TERM
+trap 'stopped=1; pkill -TERM -P "$pid" 2>/dev/null || kill -TERM "$pid" 2>/dev/null' TERM
 wait "$pid"
 status=$?
 if [ "$stopped" -eq 1 ]; then

@@ -4,6 +4,7 @@
 #include <mpi.h>
 
 #include <algorithm>
+#include <csignal>
 #include <atomic>
 #include <cstdint>
 #include <cstdlib>
@@ -21,7 +22,7 @@ namespace {
 
 // Message tags. Requests carry {threads, wanted}; batches the run indices (none: no
 // more work); rows one serialised SummaryRow; kFinished that a rank is done.
-constexpr int kTagRequest = 1, kTagBatch = 2, kTagRow = 3, kTagFinished = 4;
+constexpr int kTagRequest = 1, kTagBatch = 2, kTagRow = 3, kTagFinished = 4, kTagStop = 5;
 constexpr std::size_t kMaxBatch = 64;
 
 void append_bytes(std::vector<char>& out, const void* p, std::size_t n) {
@@ -86,6 +87,15 @@ class BatchQueue {
   void close() {
     {
       const std::lock_guard lock(mutex_);
+      closed_ = true;
+    }
+    ready_.notify_all();
+  }
+  // Closed, and the runs not yet taken dropped.
+  void drop_all() {
+    {
+      const std::lock_guard lock(mutex_);
+      items_.clear();
       closed_ = true;
     }
     ready_.notify_all();
@@ -166,6 +176,10 @@ void MpiSession::cancel(int exit_code) {
 }
 
 int MpiSession::serve_rank() {
+  // Rank 0 stops the sweep (SIGINT, SIGTERM, SIGHUP: its rows kept, its file closed) and
+  // then these ranks: mpirun forwards a signal it gets to every rank, and a rank that died
+  // of it would leave rank 0 without its rows.
+  for (const int signal : {SIGINT, SIGTERM, SIGHUP}) std::signal(signal, SIG_IGN);
   int go[2] = {0, 0};
   MPI_Bcast(go, 2, MPI_INT, 0, MPI_COMM_WORLD);
   if (go[0] == 0) return go[1];
@@ -222,6 +236,16 @@ int MpiSession::serve_rank() {
     for (const ensemble::ComputedRow& r : done) send(r);
     int arrived = 0;
     MPI_Status status;
+    // Rank 0 was stopped (a signal): the runs not started are dropped, those in
+    // progress finish and their rows go to rank 0 before this rank finishes.
+    int stop = 0;
+    MPI_Iprobe(0, kTagStop, MPI_COMM_WORLD, &stop, MPI_STATUS_IGNORE);
+    if (stop) {
+      int unused = 0;
+      MPI_Recv(&unused, 1, MPI_INT, 0, kTagStop, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+      queue.drop_all();
+      no_more = true;
+    }
     MPI_Iprobe(0, kTagBatch, MPI_COMM_WORLD, &arrived, &status);
     if (arrived) {
       int n = 0;
@@ -232,7 +256,7 @@ int MpiSession::serve_rank() {
       if (batch.empty()) {
         no_more = true;
         queue.close();
-      } else {
+      } else if (!no_more) {
         queue.push(batch);
       }
     }
@@ -300,6 +324,12 @@ bool MpiWorkers::poll(ensemble::WorkQueue& work, std::vector<ensemble::ComputedR
 
 bool MpiWorkers::finished() const {
   return std::all_of(finished_.begin(), finished_.end(), [](bool f) { return f; });
+}
+
+void MpiWorkers::stop() {
+  int unused = 0;
+  for (std::size_t rank = 1; rank < finished_.size(); ++rank)
+    if (!finished_[rank]) MPI_Send(&unused, 1, MPI_INT, static_cast<int>(rank), kTagStop, MPI_COMM_WORLD);
 }
 
 void MpiWorkers::abort(int exit_code) {

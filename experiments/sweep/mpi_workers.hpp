@@ -49,6 +49,7 @@ class MpiWorkers final : public ensemble::RemoteWorkers {
   int threads() const override;
   bool poll(ensemble::WorkQueue& work, std::vector<ensemble::ComputedRow>& rows) override;
   bool finished() const override;
+  void stop() override;
   [[noreturn]] void abort(int exit_code) override;
 
  private:
