@@ -31,7 +31,9 @@ MetricValue tracking(const MetricContext& c, double (*get)(const TrackingMetrics
 }
 
 MetricValue peak(double value) {
-  return std::isnan(value) ? MetricValue::absent("the run recorded no output sample") : MetricValue{{value}, {}};
+  if (std::isnan(value)) return MetricValue::absent("the run recorded no output sample");
+  if (!std::isfinite(value)) return MetricValue::absent("the errors overflow a double (their squares exceed 1.8e308)");
+  return MetricValue{{value}, {}};
 }
 
 // The summary metrics of docs/model.md §10 and docs/results_format.md §4, in the order

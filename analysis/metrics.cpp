@@ -335,6 +335,16 @@ SummaryMetrics summary_metrics(const RunResult& run, const Scenario& scenario, d
 
   try {
     m.tracking = tracking_metrics(run, w);
+    // Finite errors whose squares overflow a double (a state near 1e300): no number to
+    // report, and a reason instead of infinity (docs/results_format.md §4).
+    const TrackingMetrics& tr = *m.tracking;
+    bool finite = true;
+    for (const ErrorStatistics* e : {&tr.x, &tr.y, &tr.z, &tr.position})
+      finite = finite && std::isfinite(e->rms) && std::isfinite(e->max);
+    if (!finite) {
+      m.tracking.reset();
+      m.tracking_reason = "the position errors in the metrics window overflow a double (their squares exceed 1.8e308)";
+    }
   } catch (const std::exception& e) {
     m.tracking_reason = e.what();
   }

@@ -105,6 +105,15 @@ fs::path folder_of(const fs::path& final_path) {
 void check_output_file(const fs::path& final_path, bool overwrite, bool create_folders) {
   if (!final_path.has_filename())
     throw ResultsFileError(fmt::format("results file path '{}' names no file", final_path.string()));
+  // The hidden names beside the file (".NAME.tmp.PID.N", ".NAME.sweep.PID.tmp",
+  // ".NAME.lock") add up to kHiddenNameExtra bytes to NAME, within the file system's
+  // 255-byte limit on a name.
+  constexpr std::size_t kNameMax = 255, kHiddenNameExtra = 32;
+  if (const std::size_t n = final_path.filename().string().size(); n > kNameMax - kHiddenNameExtra)
+    throw ResultsFileError(fmt::format("results file name '{}...' is {} bytes long: at most {} (the hidden temporary "
+                                       "written beside it adds up to {} bytes to a name of at most {})",
+                                       final_path.filename().string().substr(0, 40), n, kNameMax - kHiddenNameExtra,
+                                       kHiddenNameExtra, kNameMax));
   const fs::path folder = folder_of(final_path);
   std::error_code ec;
   const fs::file_status folder_status = fs::status(folder, ec);  // a linked folder is a folder

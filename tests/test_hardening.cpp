@@ -488,6 +488,21 @@ TEST_F(Hardening, ASampleRateTheStepBudgetCannotServeIsRefused) {
   EXPECT_TRUE(entries(dir_).empty());
 }
 
+// A state near the largest double: the run is ok, but the errors' squares overflow. The
+// metrics are NaN with a reason, never infinity without one (docs/results_format.md §4).
+TEST_F(Hardening, MetricsThatOverflowAreNaNWithAReason) {
+  const Completed c =
+      run("simulate", "--set scenario.initial_state=[0,0,0,0,0,0,1e300,0,0,0,0,0] -q --out " + out().string());
+  ASSERT_EQ(c.exit_code, 0) << c.err;
+  for (const std::string key : {"metrics.rms_position_error", "metrics.max_position_error", "metrics.rms_error_x",
+                                "metrics.peak_position_error"}) {
+    SCOPED_TRACE(key);
+    EXPECT_TRUE(std::isnan(read_double_attribute(out(), "/runs/run", key)));
+    EXPECT_NE(read_string_attribute(out(), "/runs/run", key + ".reason").find("overflow a double"), std::string::npos);
+  }
+  EXPECT_TRUE(std::isfinite(read_double_attribute(out(), "/runs/run", "metrics.tv_U1")));
+}
+
 TEST_F(Hardening, MeaninglessTolerancesAreRefused) {
   for (const std::string rtol : {"1", "10", "1e300", "1e-300"}) {
     const Completed c = run("simulate", "--set integrator.rtol=" + rtol + " --out " + out().string());

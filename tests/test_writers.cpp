@@ -323,6 +323,8 @@ TEST_F(Writers, BadCountsAndNamesAreOneShortLine) {
       {"simulate", "--run-name $'a\\tb'" + out, "invalid run name of 3 bytes with a control character"},
       {"simulate", "--run-name $'\\xff\\xfe'" + out, "invalid run name of 2 bytes with bytes that are not UTF-8"},
       {"sweep", "/dev/null --threads -1" + out, "--threads -1: expected an integer >= 1, or 0 for every core"},
+      {"simulate", "--out " + (dir_ / (std::string(240, 'a') + ".h5")).string(),
+       "is 243 bytes long: at most 223 (the hidden temporary"},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(std::string(c.program) + " " + c.args);
