@@ -267,7 +267,7 @@ TrajectorySelection selection_of(const toml::node& node, const std::string& orig
 }  // namespace
 
 SweepConfig load_sweep_config(const std::string& text, const std::string& origin,
-                              const std::vector<std::string>& overrides) {
+                              const std::vector<std::string>& overrides, const CheckProgress& progress) {
   toml::table root;
   try {
     root = toml::parse(text, origin);
@@ -332,19 +332,20 @@ SweepConfig load_sweep_config(const std::string& text, const std::string& origin
   }
   refuse_overrides_of_axes(spec, overrides);
   try {
-    check(spec);
+    check(spec, progress);
   } catch (const ConfigError& e) {
     throw ConfigError(fmt::format("{}{}", prefix_of(origin), e.what()));
   }
   return cfg;
 }
 
-SweepConfig load_sweep_file(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
+SweepConfig load_sweep_file(const std::filesystem::path& file, const std::vector<std::string>& overrides,
+                            const CheckProgress& progress) {
   std::ifstream in(file);
   if (!in) throw ConfigError(fmt::format("{}: cannot read the sweep specification", file.string()));
   std::stringstream buffer;
   buffer << in.rdbuf();
-  return load_sweep_config(buffer.str(), file.string(), overrides);
+  return load_sweep_config(buffer.str(), file.string(), overrides, progress);
 }
 
 }  // namespace quadsim::config

@@ -27,7 +27,8 @@ struct SweepConfig {
 // Throws ConfigError naming the file, line, key and value; with an empty origin (a
 // specification made in memory) the messages carry no location.
 SweepConfig load_sweep_config(const std::string& text, const std::string& origin,
-                              const std::vector<std::string>& overrides);
-SweepConfig load_sweep_file(const std::filesystem::path& file, const std::vector<std::string>& overrides);
+                              const std::vector<std::string>& overrides, const CheckProgress& progress = {});
+SweepConfig load_sweep_file(const std::filesystem::path& file, const std::vector<std::string>& overrides,
+                            const CheckProgress& progress = {});
 
 }  // namespace quadsim::config

@@ -100,7 +100,13 @@ int main(int argc, char** argv) {
     options.threads = threads != 0 ? threads : cores;
 #endif
     check_output(options);
-    const SweepJob job = make_sweep_job(config::load_sweep_file(spec_path, common.overrides));
+    // Millions of runs take seconds to check: a line a second, as the runs' progress.
+    const CheckProgress checking = [&](long checked, long total) {
+      if (common.quiet) return;
+      std::cerr << fmt::format("sweep: checking the runs' configurations: {} of {} ({:.0f} %)\n", checked, total,
+                               100.0 * static_cast<double>(checked) / static_cast<double>(total));
+    };
+    const SweepJob job = make_sweep_job(config::load_sweep_file(spec_path, common.overrides, checking));
     install_stop_handlers();
     const SweepHooks hooks = binary_hooks();
     options.hooks = &hooks;

@@ -2,6 +2,8 @@
 // the expansion of run indices, and the checks that refuse a specification up front.
 #include <gtest/gtest.h>
 
+#include <chrono>
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -326,6 +328,35 @@ TEST(SweepCheck, ValidatesEveryDrawBeforeAnyRun) {
   expect_refused(s, "controller.tilt_max_deg = ");
   expect_refused(s, ": expected < 90");
   expect_refused(s, "sweep run ");
+}
+
+// A check that takes more than a second reports its progress about every second, in
+// increasing counts below the total; one that takes less reports nothing.
+TEST(SweepCheck, ReportsProgressWhileItChecksManyRuns) {
+  SweepSpec s;
+  RandomAxis mass{path("uncertainty", "mass_scale"), {}};
+  mass.distribution.kind = Distribution::Kind::kUniform;
+  mass.distribution.low = 0.8;
+  mass.distribution.high = 1.2;
+  s.random = {mass};
+  s.samples = 60000;  // about 1.5 s here
+  std::vector<std::pair<long, long>> reports;
+  const auto start = std::chrono::steady_clock::now();
+  check(s, [&](long checked, long total) { reports.emplace_back(checked, total); });
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (seconds < 1.0) {
+    EXPECT_TRUE(reports.empty()) << seconds << " s";
+    return;
+  }
+  ASSERT_FALSE(reports.empty()) << seconds << " s without a report";
+  EXPECT_LE(static_cast<double>(reports.size()), seconds + 1.0);
+  long last = 0;
+  for (const auto& [checked, total] : reports) {
+    EXPECT_EQ(total, 60000);
+    EXPECT_GT(checked, last);
+    EXPECT_LT(checked, total);
+    last = checked;
+  }
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <set>
 
@@ -179,7 +180,7 @@ SweepRun expand(const SweepSpec& spec, long index) {
   return run;
 }
 
-void check(const SweepSpec& spec) {
+void check(const SweepSpec& spec, const CheckProgress& progress) {
   if (spec.samples <= 0)
     throw ConfigError(fmt::format("sweep.samples = {}: expected an integer > 0", spec.samples));
   double runs = static_cast<double>(spec.samples);
@@ -219,7 +220,13 @@ void check(const SweepSpec& spec) {
       throw ConfigError(fmt::format("sweep.save_trajectories: run index {} is outside [0, {}]", i, total - 1));
 
   // Every run's scenario, validated before any run starts.
+  using Clock = std::chrono::steady_clock;
+  auto next_report = Clock::now() + std::chrono::seconds(1);
   for (long i = 0; i < total; ++i) {
+    if (progress && i % 4096 == 0 && Clock::now() >= next_report) {
+      progress(i, total);
+      next_report = Clock::now() + std::chrono::seconds(1);
+    }
     const SweepRun run = expand(spec, i);
     try {
       validate(run.scenario);

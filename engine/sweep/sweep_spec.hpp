@@ -6,6 +6,7 @@
 // Text is parsed elsewhere (the command line's TOML); this is plain data.
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -91,7 +92,10 @@ SweepRun expand(const SweepSpec& spec, long index);
 // the wrong order, a support outside what the key accepts, a truncated normal keeping
 // less than kMinTruncatedMass of its mass), trajectory indices out of range; then
 // expands every run and validates its scenario, naming the first run that fails.
-void check(const SweepSpec& spec);
+// `progress` (optional) hears (runs checked, runs) about every second while the runs are
+// validated, from the first second on: a specification of millions of runs takes seconds.
+using CheckProgress = std::function<void(long checked, long total)>;
+void check(const SweepSpec& spec, const CheckProgress& progress = {});
 
 // The axes and their values as text (the `sweep.axes` attribute of docs/results_format.md §7).
 std::string describe_axes(const SweepSpec& spec);
