@@ -19,8 +19,10 @@ struct ProgramOutput {
   std::string text;  // stdout and stderr, interleaved
 };
 
-inline ProgramOutput run_binary(const std::string& name, const std::string& args) {
-  const std::string cmd = std::string(QUADSIM_BIN_DIR) + "/" + name + " " + args + " 2>&1";
+// A shell command line (sh -c), stdout and stderr together; exit_code -1 when it did
+// not exit normally (a signal).
+inline ProgramOutput run_shell(const std::string& command) {
+  const std::string cmd = command + " 2>&1";
   ProgramOutput out;
   FILE* pipe = popen(cmd.c_str(), "r");
   if (!pipe) return out;
@@ -29,6 +31,10 @@ inline ProgramOutput run_binary(const std::string& name, const std::string& args
   const int status = pclose(pipe);
   out.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return out;
+}
+
+inline ProgramOutput run_binary(const std::string& name, const std::string& args) {
+  return run_shell(std::string(QUADSIM_BIN_DIR) + "/" + name + " " + args);
 }
 
 // A test fixture with an empty folder of its own (dir_), removed afterwards.

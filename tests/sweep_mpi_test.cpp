@@ -96,17 +96,10 @@ TEST_F(SweepMpiTest, ASweepThatEndsBeforeItsRunsReleasesTheRanks) {
                         Case{"--out " + damaged.string() + " --resume", 2, "is damaged"}}) {
     SCOPED_TRACE(c.args);
     const auto start = std::chrono::steady_clock::now();
-    const std::string cmd = "timeout -s KILL 60 " + mpirun(2) + spec.string() + " " + c.args + " --threads 1 2>&1";
-    FILE* pipe = popen(cmd.c_str(), "r");
-    ASSERT_NE(pipe, nullptr);
-    std::string text;
-    char buffer[4096];
-    while (fgets(buffer, sizeof buffer, pipe)) text += buffer;
-    const int status = pclose(pipe);
+    const ProgramOutput o = run_shell("timeout -s KILL 60 " + mpirun(2) + spec.string() + " " + c.args + " --threads 1");
     EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 30.0);
-    ASSERT_TRUE(WIFEXITED(status)) << text;
-    EXPECT_EQ(WEXITSTATUS(status), c.code) << text;
-    EXPECT_NE(text.find(c.message), std::string::npos) << text;
+    EXPECT_EQ(o.exit_code, c.code) << o.text;
+    EXPECT_NE(o.text.find(c.message), std::string::npos) << o.text;
   }
 }
 

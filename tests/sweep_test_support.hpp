@@ -39,11 +39,12 @@ inline std::string sweep_spec(int samples, double t_final, const std::string& ex
 
 inline void write_text(const std::filesystem::path& p, const std::string& text) { std::ofstream(p) << text; }
 
-// Starts build/bin/sweep with args (stdout and stderr to log); returns its pid.
-inline pid_t spawn_sweep(const std::vector<std::string>& args, const std::filesystem::path& log) {
+// Starts build/bin/NAME with args (stdout and stderr to log); returns its pid.
+inline pid_t spawn_binary(const std::string& name, const std::vector<std::string>& args,
+                          const std::filesystem::path& log) {
   const pid_t pid = ::fork();
   if (pid == 0) {
-    const std::string bin = std::string(QUADSIM_BIN_DIR) + "/sweep";
+    const std::string bin = std::string(QUADSIM_BIN_DIR) + "/" + name;
     std::vector<char*> argv;
     argv.push_back(const_cast<char*>(bin.c_str()));
     for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
@@ -57,6 +58,10 @@ inline pid_t spawn_sweep(const std::vector<std::string>& args, const std::filesy
     ::_exit(127);
   }
   return pid;
+}
+
+inline pid_t spawn_sweep(const std::vector<std::string>& args, const std::filesystem::path& log) {
+  return spawn_binary("sweep", args, log);
 }
 
 // The exit code, or 128 + the signal that ended the process.

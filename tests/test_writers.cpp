@@ -42,26 +42,6 @@ std::string read_text(const fs::path& p) {
 // A paper-scenario sweep of a few seconds on one thread.
 constexpr const char* kSlowSpec = "[integrator]\nname = \"rk45\"\n[sweep]\nsamples = 250\n";
 
-// Starts build/bin/NAME with args (stdout and stderr to log); returns its pid.
-pid_t spawn(const std::string& name, const std::vector<std::string>& args, const fs::path& log) {
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    const std::string bin = std::string(QUADSIM_BIN_DIR) + "/" + name;
-    std::vector<char*> argv;
-    argv.push_back(const_cast<char*>(bin.c_str()));
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    FILE* out = std::fopen(log.c_str(), "w");
-    if (out) {
-      ::dup2(fileno(out), STDOUT_FILENO);
-      ::dup2(fileno(out), STDERR_FILENO);
-    }
-    ::execv(bin.c_str(), argv.data());
-    ::_exit(127);
-  }
-  return pid;
-}
-
 class Writers : public TempFolderTest {};
 
 // The repro of the hardening report: `sweep slow.toml --out two.h5 --overwrite & sleep
@@ -75,9 +55,9 @@ TEST_F(Writers, TwoSweepsOntoOneFileNeverBothSucceed) {
       const fs::path out = dir_ / "two.h5";
       fs::remove(out);
       const std::vector<std::string> args = {spec.string(), "--out", out.string(), mode, "--threads", "1", "-q"};
-      const pid_t first = spawn("sweep", args, dir_ / "first.txt");
+      const pid_t first = spawn_binary("sweep", args, dir_ / "first.txt");
       std::this_thread::sleep_for(std::chrono::duration<double>(gap));
-      const pid_t second = spawn("sweep", args, dir_ / "second.txt");
+      const pid_t second = spawn_binary("sweep", args, dir_ / "second.txt");
       const int code_second = wait_for(second), code_first = wait_for(first);
       const std::string logs[2] = {read_text(dir_ / "first.txt"), read_text(dir_ / "second.txt")};
       const pid_t pids[2] = {first, second};
@@ -109,7 +89,7 @@ TEST_F(Writers, TwoSweepsOntoOneFileNeverBothSucceed) {
 TEST_F(Writers, TwoSimulatesOntoOneFileNeverBothSucceed) {
   const fs::path out = dir_ / "run.h5";
   const std::vector<std::string> args = {"--set", "scenario.t_final=200", "--out", out.string(), "--overwrite", "-q"};
-  const pid_t first = spawn("simulate", args, dir_ / "first.txt");
+  const pid_t first = spawn_binary("simulate", args, dir_ / "first.txt");
   // The first holds the lock from its output check on, before it simulates.
   for (int i = 0; i < 200 && !fs::exists(dir_ / ".run.h5.lock"); ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
@@ -149,7 +129,7 @@ TEST_F(Writers, ALockLeftByAKilledProcessDoesNotBlock) {
   const fs::path spec = dir_ / "slow.toml";
   write_text(spec, kSlowSpec);
   const fs::path out = dir_ / "k.h5";
-  const pid_t pid = spawn("sweep", {spec.string(), "--out", out.string(), "--threads", "1", "-q"}, dir_ / "log.txt");
+  const pid_t pid = spawn_binary("sweep", {spec.string(), "--out", out.string(), "--threads", "1", "-q"}, dir_ / "log.txt");
   for (int i = 0; i < 500 && !fs::exists(dir_ / ".k.h5.lock"); ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   ASSERT_TRUE(fs::exists(dir_ / ".k.h5.lock"));
@@ -215,7 +195,7 @@ TEST_F(Writers, ResumeOfADamagedPartialEndsAtOnceWithOneLine) {
   const fs::path spec = dir_ / "k.toml";
   write_text(spec, "[integrator]\nname = \"rk45\"\n[scenario]\nt_final = 40\n[sweep]\nsamples = 400\n");
   const fs::path partial = dir_ / "p.h5";
-  const pid_t pid = spawn("sweep", {spec.string(), "--out", partial.string(), "--threads", "1", "-q"}, dir_ / "log.txt");
+  const pid_t pid = spawn_binary("sweep", {spec.string(), "--out", partial.string(), "--threads", "1", "-q"}, dir_ / "log.txt");
   wait_for_rows(partial, 40, pid);
   ::kill(pid, SIGKILL);
   ASSERT_EQ(wait_for(pid), 128 + SIGKILL);
@@ -248,17 +228,8 @@ TEST_F(Writers, ResumeOfADamagedPartialEndsAtOnceWithOneLine) {
     d.apply(f);
     const auto start = std::chrono::steady_clock::now();
     // Bounded from outside: a hang is a failure in a minute, not the suite's timeout.
-    ProgramOutput o;
-    {
-      const std::string cmd = "timeout -s KILL 60 " + std::string(QUADSIM_BIN_DIR) + "/sweep " + spec.string() +
-                              " --out " + f.string() + " --resume -q 2>&1";
-      FILE* pipe = ::popen(cmd.c_str(), "r");
-      ASSERT_NE(pipe, nullptr);
-      char buffer[4096];
-      while (std::fgets(buffer, sizeof buffer, pipe)) o.text += buffer;
-      const int status = ::pclose(pipe);
-      o.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    }
+    const ProgramOutput o = run_shell("timeout -s KILL 60 " + std::string(QUADSIM_BIN_DIR) + "/sweep " +
+                                      spec.string() + " --out " + f.string() + " --resume -q");
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     EXPECT_LT(seconds, 20.0);
     // Also damage inside the rows' raw data: each chunk of a partial file has a
@@ -285,14 +256,9 @@ TEST_F(Writers, AFullDiskDuringASweepKeepsTheRowsAndSaysResume) {
       " --out " + out + " --threads 2 -q; echo \"rc=$?\"; mount -o remount,size=64m " + mount_point.string() +
       "; " + sweep + spec.string() + " --out " + out + " --resume -q; echo \"resumed=$?\"; " +
       "cp " + out + " " + (dir_ / "done.h5").string();
-  const std::string command = "unshare -m --propagation private sh -c '" + script + "' 2>&1";
-  FILE* pipe = ::popen(command.c_str(), "r");
-  ASSERT_NE(pipe, nullptr);
-  std::string text;
-  char buffer[4096];
-  while (std::fgets(buffer, sizeof buffer, pipe)) text += buffer;
-  const int status = ::pclose(pipe);
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || text.find("rc=") == std::string::npos)
+  const ProgramOutput shell = run_shell("unshare -m --propagation private sh -c '" + script + "'");
+  const std::string& text = shell.text;
+  if (shell.exit_code != 0 || text.find("rc=") == std::string::npos)
     GTEST_SKIP() << "no private tmpfs mount here (needs unshare and mount permission): " << text;
   EXPECT_NE(text.find("rc=1\n"), std::string::npos) << text;
   EXPECT_NE(text.find(std::strerror(ENOSPC)), std::string::npos) << text;
@@ -329,14 +295,9 @@ TEST_F(Writers, BadCountsAndNamesAreOneShortLine) {
   for (const Case& c : cases) {
     SCOPED_TRACE(std::string(c.program) + " " + c.args);
     // bash for the $'...' quoting of the bytes
-    const std::string cmd = "bash -c \"" + std::string(QUADSIM_BIN_DIR) + "/" + c.program + " " + c.args + "\" 2>&1";
-    std::string text;
-    FILE* pipe = ::popen(cmd.c_str(), "r");
-    ASSERT_NE(pipe, nullptr);
-    char buffer[4096];
-    while (std::fgets(buffer, sizeof buffer, pipe)) text += buffer;
-    const int status = ::pclose(pipe);
-    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 2) << text;
+    const ProgramOutput o = run_shell("bash -c \"" + std::string(QUADSIM_BIN_DIR) + "/" + c.program + " " + c.args + "\"");
+    const std::string& text = o.text;
+    EXPECT_EQ(o.exit_code, 2) << text;
     EXPECT_NE(text.find(c.message), std::string::npos) << text;
     EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 1) << text;
     EXPECT_LT(text.size(), 220u) << text;
