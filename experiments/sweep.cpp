@@ -137,8 +137,9 @@ int main(int argc, char** argv) {
       return 128 + signal;
     } catch (const std::exception& e) {
       // After the runs were handed out the other ranks wait for rank 0: they end with
-      // its exit code (run_main's: 1 for a failed write, 2 for bad input).
-      if (remote == nullptr) throw;
+      // its exit code (run_main's: 1 for a failed write, 2 for bad input). Before, run_sweep
+      // has released them and they have finished: rank 0 ends as without MPI.
+      if (remote == nullptr || remote->finished()) throw;
       const bool io_failure = dynamic_cast<const ResultsIoError*>(&e) != nullptr;
       const bool bad_input = !io_failure && (dynamic_cast<const ResultsFileError*>(&e) != nullptr ||
                                              dynamic_cast<const ConfigError*>(&e) != nullptr);
