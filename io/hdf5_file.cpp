@@ -861,7 +861,7 @@ namespace quadsim::hdf5 {
 hid_t open_swmr_read(const std::filesystem::path& file) {
   const hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
   if (fapl < 0) return fapl;
-  H5Pset_metadata_read_attempts(fapl, 1);
+  H5Pset_metadata_read_attempts(fapl, kSwmrMetadataReadAttempts);
   const hid_t id = H5Fopen(file.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, fapl);
   H5Pclose(fapl);
   return id;

@@ -16,9 +16,12 @@ namespace quadsim::hdf5 {
 std::string error_detail();
 
 // Opens a file that is still marked as written in SWMR mode (a sweep's partial file whose
-// writer runs or was killed) for SWMR reading, with one attempt at each metadata read: a
-// damaged file fails at once, where HDF5's default retries for minutes with doubling
-// sleeps (100 attempts). Returns the identifier, < 0 on failure.
+// writer runs or was killed) for SWMR reading, with kSwmrMetadataReadAttempts attempts at
+// each metadata read: enough for a reader racing a live writer (HDF5 retries a checksum
+// that does not match with doubling sleeps from 1 ms, half a second in all), where
+// HDF5's default of 100 retries a damaged file for minutes. Returns the identifier, < 0 on
+// failure.
+constexpr unsigned kSwmrMetadataReadAttempts = 10;
 hid_t open_swmr_read(const std::filesystem::path& file);
 
 template <herr_t (*Close)(hid_t)>
