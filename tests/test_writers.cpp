@@ -91,8 +91,9 @@ TEST_F(Writers, TwoSimulatesOntoOneFileNeverBothSucceed) {
   const std::vector<std::string> args = {"--set", "scenario.t_final=200", "--out", out.string(), "--overwrite", "-q"};
   const pid_t first = spawn_binary("simulate", args, dir_ / "first.txt");
   // The first holds the lock from its output check on, before it simulates.
-  for (int i = 0; i < 200 && !fs::exists(dir_ / ".run.h5.lock"); ++i)
+  for (int i = 0; i < 3000 && !fs::exists(dir_ / ".run.h5.lock"); ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_TRUE(fs::exists(dir_ / ".run.h5.lock")) << "the first simulate took no lock within 30 s";
   const ProgramOutput second = run_binary("simulate", "--out " + out.string() + " --overwrite -q");
   EXPECT_EQ(second.exit_code, 2) << second.text;
   EXPECT_NE(second.text.find("is being written by process " + std::to_string(first)), std::string::npos)
@@ -130,7 +131,7 @@ TEST_F(Writers, ALockLeftByAKilledProcessDoesNotBlock) {
   write_text(spec, kSlowSpec);
   const fs::path out = dir_ / "k.h5";
   const pid_t pid = spawn_binary("sweep", {spec.string(), "--out", out.string(), "--threads", "1", "-q"}, dir_ / "log.txt");
-  for (int i = 0; i < 500 && !fs::exists(dir_ / ".k.h5.lock"); ++i)
+  for (int i = 0; i < 3000 && !fs::exists(dir_ / ".k.h5.lock"); ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   ASSERT_TRUE(fs::exists(dir_ / ".k.h5.lock"));
   ::kill(pid, SIGKILL);
