@@ -100,6 +100,9 @@ SelectType=select/cons_tres
 SelectTypeParameters=CR_CPU
 ReturnToService=2
 JobRequeue=1
+# A sweep longer than its time limit is requeued once per limit; on a loaded machine the
+# test's may need more than Slurm's default of 5.
+MaxBatchRequeue=100
 KillWait=10
 MinJobAge=300
 InactiveLimit=0

@@ -46,7 +46,12 @@ if [ "$stopped" -eq 1 ]; then
   status=$?
 fi
 if [ "$stopped" -eq 1 ] && [ -n "${SLURM_JOB_ID:-}" ]; then
+  # A cluster caps the requeues of a batch job (slurm.conf MaxBatchRequeue, 5 by default):
+  # beyond it, the same sbatch command resumes the sweep.
+  # (Said first: the requeue ends this script.)
   echo "quadsim-sweep: stopped by SIGTERM ahead of the time limit (mpirun exit $status): requeued, it resumes"
-  scontrol requeue "$SLURM_JOB_ID"
+  scontrol requeue "$SLURM_JOB_ID" ||
+    echo "quadsim-sweep: Slurm refused the requeue (MaxBatchRequeue?): submit the same sbatch command again" \
+         "to resume the sweep in $out"
 fi
 exit "$status"
