@@ -82,7 +82,9 @@ SlurmUser=root
 SlurmdUser=root
 AuthType=auth/munge
 CryptoType=crypto/munge
-AuthInfo=socket=$socket
+# cred_expire: how long a requeued batch job is held before it may start again (Slurm's
+# default 120 s; a job started earlier by hand finds its credential revoked and fails).
+AuthInfo=socket=$socket,cred_expire=10
 SlurmctldPort=$ctld_port
 SlurmdPort=$((ctld_port + 1))
 SlurmctldPidFile=$dir/slurmctld.pid
@@ -100,9 +102,6 @@ SelectType=select/cons_tres
 SelectTypeParameters=CR_CPU
 ReturnToService=2
 JobRequeue=1
-# A sweep longer than its time limit is requeued once per limit; on a loaded machine the
-# test's may need more than Slurm's default of 5.
-MaxBatchRequeue=100
 KillWait=10
 MinJobAge=300
 InactiveLimit=0

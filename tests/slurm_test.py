@@ -64,8 +64,9 @@ def same_table(a, b):
 
 def wait_for_job(job, env, timeout):
     """Waits until the job has left the queue for good; returns its last state and its
-    restarts. Slurm holds a requeued batch job for 120 s before it may start again (its
-    own rule); the test starts it at once, as an operator would with the same command."""
+    restarts. Slurm holds a requeued batch job for its credential's lifetime before it may
+    start again (scripts/slurm_local.sh sets 10 s; starting it earlier by hand makes it
+    fail with "Job credential revoked")."""
     start = time.time()
     state = ""
     while time.time() - start < timeout:
@@ -74,8 +75,6 @@ def wait_for_job(job, env, timeout):
         state = fields.get("JobState", "")
         if state in ("COMPLETED", "FAILED", "CANCELLED", "TIMEOUT", "NODE_FAIL", "OUT_OF_MEMORY"):
             return state, int(fields.get("Restarts", "0"))
-        if state == "PENDING" and fields.get("Reason") == "BeginTime" and int(fields.get("Restarts", "0")) > 0:
-            run(["scontrol", "update", f"JobId={job}", "StartTime=now"], env=env)
         time.sleep(1)
     return f"still {state} after {timeout} s", 0
 
@@ -99,14 +98,28 @@ def main():
     env = {**os.environ, "SLURM_CONF": str(cluster / "slurm.conf"), "QUADSIM_BIN": str(bin_dir)}
     try:
         specs, threaded = {}, {}
-        for name, samples in (("small", 1500), ("long", 9000)):
+        # The long sweep: about 45 s of this machine's work at the rate the small one
+        # shows. Slurm stops a job with a one-minute limit at its first 30-second check
+        # (0 to 30 s in) and then every 30 s, and Slurm 22.05 requeues a batch job at most
+        # 5 times: 45 s is stopped at least once and needs at most 3 stops even at half
+        # the rate, where a fixed size would be too short on a fast machine or need more
+        # than 5 requeues on a loaded one.
+        for name in ("small", "long"):
+            if name == "small":
+                samples = 1500
+            else:
+                samples = int(max(3000, 45.0 * 1500 / small_seconds))
             specs[name] = work / f"{name}.toml"
             specs[name].write_text(SPECIFICATION_TEMPLATE.format(samples=samples))
             threaded[name] = work / f"threaded_{name}.h5"
+            started_at = time.monotonic()
             p = run([bin_dir / "sweep", specs[name], "--out", threaded[name], "--overwrite", "--threads", "2", "-q"])
+            if name == "small":
+                small_seconds = max(1e-3, time.monotonic() - started_at)
             if p.returncode != 0:
                 print("the threaded sweep failed: " + p.stdout + p.stderr)
                 return 1
+        print(f"the long sweep: {samples} runs (the small one took {small_seconds:.1f} s for 1500)")
         script = source / "experiments/slurm/sweep.sbatch"
         failures = []
 
