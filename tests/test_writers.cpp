@@ -229,8 +229,12 @@ TEST_F(Writers, ResumeOfADamagedPartialEndsAtOnceWithOneLine) {
     d.apply(f);
     const auto start = std::chrono::steady_clock::now();
     // Bounded from outside: a hang is a failure in a minute, not the suite's timeout.
-    const ProgramOutput o = run_shell("timeout -s KILL 60 " + std::string(QUADSIM_BIN_DIR) + "/sweep " +
-                                      spec.string() + " --out " + f.string() + " --resume -q");
+    // detect_leaks=0 under AddressSanitizer (scripts/sanitize.sh): HDF5 keeps the memory
+    // of a file it failed to open (its free lists), which the sweep cannot free; memory
+    // errors are still reported.
+    const ProgramOutput o = run_shell(
+        "ASAN_OPTIONS=\"${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0\" timeout -s KILL 60 " +
+        std::string(QUADSIM_BIN_DIR) + "/sweep " + spec.string() + " --out " + f.string() + " --resume -q");
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     EXPECT_LT(seconds, 20.0);
     // Also damage inside the rows' raw data: each chunk of a partial file has a
