@@ -3,7 +3,8 @@
 # libclang-rt-14-dev and libomp-dev build the libFuzzer targets of scripts/fuzz.sh: Debian's
 # SUNDIALS package configuration asks for OpenMP, which for clang is libomp-dev; munge,
 # slurmctld, slurmd and slurm-client run the Slurm test's one-host cluster,
-# scripts/slurm_local.sh, with a configuration, socket and ports of its own).
+# scripts/slurm_local.sh, with a configuration, socket and ports of its own; procps gives
+# experiments/slurm/sweep.sbatch its pkill, which the packages above pull in already).
 # Safe to run repeatedly; needs root (or sudo) the first time.
 set -euo pipefail
 
@@ -16,7 +17,7 @@ packages=(
   python3 python3-matplotlib python3-h5py python3-scipy python3-numpy
   python3-dev pybind11-dev python3-pytest python3-pandas
   clang libclang-rt-14-dev libomp-dev
-  munge slurmctld slurmd slurm-client
+  munge slurmctld slurmd slurm-client procps
 )
 
 missing=()

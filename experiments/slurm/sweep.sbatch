@@ -46,8 +46,8 @@ if [ "$stopped" -eq 1 ]; then
   status=$?
 fi
 if [ "$stopped" -eq 1 ] && [ -n "${SLURM_JOB_ID:-}" ]; then
-  # A cluster caps the requeues of a batch job (slurm.conf MaxBatchRequeue, 5 by default):
-  # beyond it, the same sbatch command resumes the sweep.
+  # Slurm caps the requeues of a batch job (5 in Slurm 22.05; MaxBatchRequeue in the
+  # slurm.conf of later versions): beyond it, the same sbatch command resumes the sweep.
   # (Said first: the requeue ends this script.)
   echo "quadsim-sweep: stopped by SIGTERM ahead of the time limit (mpirun exit $status): requeued, it resumes"
   scontrol requeue "$SLURM_JOB_ID" ||
