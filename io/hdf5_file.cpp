@@ -58,7 +58,6 @@ herr_t collect_error(unsigned n, const H5E_error2_t* error, void* data) {
   return 0;
 }
 
-std::string hdf5_error_detail() { return hdf5::error_detail(); }
 // "file:/object/path", the form used in every message.
 std::string location(const fs::path& file, std::string_view object) {
   return fmt::format("{}:{}", file.string(), object);
@@ -81,7 +80,7 @@ std::string describe(const AttributeWhere& where) { return fmt::format("{} attri
 
 template <typename Where>
 [[noreturn]] void fail(std::string_view call, const Where& where) {
-  throw ResultsIoError(fmt::format("HDF5 {} failed for {}{}", call, describe(where), hdf5_error_detail()));
+  throw ResultsIoError(fmt::format("HDF5 {} failed for {}{}", call, describe(where), hdf5::error_detail()));
 }
 
 // hid_t (an identifier) and herr_t / htri_t (a status) are distinct integer types.

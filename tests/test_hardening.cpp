@@ -189,6 +189,16 @@ const std::vector<Binary> kBinaries = {
 class Hardening : public quadsim::testing::TempFolderTest {
  protected:
   fs::path out() const { return dir_ / "out.h5"; }
+  // simulate with these arguments is refused before any run (within 10 s): exit code 2,
+  // one line on stderr that holds every one of `words`.
+  void expect_refused_at_once(const std::string& args, std::initializer_list<const char*> words) {
+    const auto start = std::chrono::steady_clock::now();
+    const Completed c = run("simulate", args + " --out " + out().string());
+    EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(10)) << args;
+    EXPECT_EQ(c.exit_code, 2) << args << ": " << c.err;
+    EXPECT_EQ(c.err_lines(), 1u) << c.err;
+    for (const char* w : words) EXPECT_NE(c.err.find(w), std::string::npos) << w << ": " << c.err;
+  }
 };
 
 // ---- output paths ---------------------------------------------------------------
@@ -458,12 +468,7 @@ TEST_F(Hardening, AbsurdSizesAreRefusedWithTheSize) {
   for (const std::string args : {"--set scenario.t_final=1e9 --set scenario.output_dt=1e-6",
                                  "--set scenario.t_final=2000 --set scenario.output_dt=1e-5",
                                  "--set scenario.t_final=2100 --record-steps"}) {
-    const auto start = std::chrono::steady_clock::now();
-    const Completed c = run("simulate", args + " --out " + out().string());
-    EXPECT_LT(std::chrono::steady_clock::now() - start, 10s) << args;
-    EXPECT_EQ(c.exit_code, 2) << args << ": " << c.err;
-    EXPECT_EQ(c.err_lines(), 1u) << c.err;
-    EXPECT_NE(c.err.find("bytes, above scenario.max_output_bytes = 2147483648"), std::string::npos) << c.err;
+    expect_refused_at_once(args, {"bytes, above scenario.max_output_bytes = 2147483648"});
   }
   EXPECT_TRUE(entries(dir_).empty());
 }
@@ -475,13 +480,7 @@ TEST_F(Hardening, ASampleRateTheStepBudgetCannotServeIsRefused) {
   for (const std::string args : {"--set controller.sample_rate=1e9",
                                  "--set controller.sample_rate=600000 --set scenario.t_final=20",
                                  "--set controller.sample_rate=2000 --set integrator.max_steps=1000"}) {
-    const auto start = std::chrono::steady_clock::now();
-    const Completed c = run("simulate", args + " --out " + out().string());
-    EXPECT_LT(std::chrono::steady_clock::now() - start, 10s) << args;
-    EXPECT_EQ(c.exit_code, 2) << args << ": " << c.err;
-    EXPECT_EQ(c.err_lines(), 1u) << c.err;
-    EXPECT_NE(c.err.find("samples over scenario.t_final"), std::string::npos) << c.err;
-    EXPECT_NE(c.err.find("step budget"), std::string::npos) << c.err;
+    expect_refused_at_once(args, {"samples over scenario.t_final", "step budget"});
   }
   const Completed paper = run("paper_reproduction", "--set controller.sample_rate=1e9 --no-plots --out " + out().string());
   EXPECT_EQ(paper.exit_code, 2) << paper.err;
