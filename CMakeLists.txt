@@ -116,10 +116,18 @@ endif()
 # (models <- controllers <- engine <- {io, analysis} <- experiments; integrators stand
 # alone). scripts/check_layering.cmake fails the build when a file includes a header of
 # a folder its layer may not use.
-# Installed, each library is quadsim::<name> of the package config (cmake/), and its
-# headers keep their folder under include/quadsim/, so that their own
-# #include "models/..." lines resolve there.
+# Every header is included by its namespaced path, #include <quadsim/models/...>, in
+# the build tree and installed alike, so that a consumer's include path gains one
+# folder, quadsim/, and no folder named models/ or io/. In the build tree that folder
+# is include/quadsim, a link to the repository made at configure time; installed, each
+# library is quadsim::<name> of the package config (cmake/) and its headers keep their
+# folder under include/quadsim/.
 set(QUADSIM_INSTALL_INCLUDEDIR ${CMAKE_INSTALL_INCLUDEDIR}/quadsim)
+set(QUADSIM_BUILD_INCLUDEDIR ${CMAKE_BINARY_DIR}/include)
+file(MAKE_DIRECTORY ${QUADSIM_BUILD_INCLUDEDIR})
+if(NOT EXISTS ${QUADSIM_BUILD_INCLUDEDIR}/quadsim)
+  file(CREATE_LINK ${PROJECT_SOURCE_DIR} ${QUADSIM_BUILD_INCLUDEDIR}/quadsim SYMBOLIC)
+endif()
 set(QUADSIM_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/quadsim)
 set(QUADSIM_INSTALL_DATADIR ${CMAKE_INSTALL_DATADIR}/quadsim)
 # How an installed binary finds the installed plot scripts: from its own folder.
@@ -128,8 +136,8 @@ function(quadsim_library name)
   add_library(quadsim_${name} STATIC ${ARGN})
   add_library(quadsim::${name} ALIAS quadsim_${name})
   set_target_properties(quadsim_${name} PROPERTIES EXPORT_NAME ${name})
-  target_include_directories(quadsim_${name} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
-                                                    $<INSTALL_INTERFACE:${QUADSIM_INSTALL_INCLUDEDIR}>)
+  target_include_directories(quadsim_${name} PUBLIC $<BUILD_INTERFACE:${QUADSIM_BUILD_INCLUDEDIR}>
+                                                    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   install(TARGETS quadsim_${name} EXPORT quadsimTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 endfunction()
 # The headers of one folder (relative to the project), installed under include/quadsim/.

@@ -1,11 +1,11 @@
-#include "analysis/chattering_study.hpp"
+#include "quadsim/analysis/chattering_study.hpp"
 
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
 
-#include "integrators/registry.hpp"
+#include "quadsim/integrators/registry.hpp"
 
 namespace quadsim::chattering {
 

@@ -12,10 +12,10 @@
 #include <string>
 #include <vector>
 
-#include "analysis/metrics.hpp"
-#include "analysis/order_fit.hpp"
-#include "engine/scenario.hpp"
-#include "engine/simulation.hpp"
+#include "quadsim/analysis/metrics.hpp"
+#include "quadsim/analysis/order_fit.hpp"
+#include "quadsim/engine/scenario.hpp"
+#include "quadsim/engine/simulation.hpp"
 
 namespace quadsim::chattering {
 

@@ -1,4 +1,4 @@
-#include "analysis/dft.hpp"
+#include "quadsim/analysis/dft.hpp"
 
 #include <unsupported/Eigen/FFT>
 

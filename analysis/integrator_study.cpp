@@ -1,12 +1,12 @@
-#include "analysis/integrator_study.hpp"
+#include "quadsim/analysis/integrator_study.hpp"
 
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
 
-#include "analysis/order_fit.hpp"
-#include "integrators/registry.hpp"
+#include "quadsim/analysis/order_fit.hpp"
+#include "quadsim/integrators/registry.hpp"
 
 namespace quadsim::study {
 

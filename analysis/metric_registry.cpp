@@ -1,4 +1,4 @@
-#include "analysis/metric_registry.hpp"
+#include "quadsim/analysis/metric_registry.hpp"
 
 #include <algorithm>
 #include <array>

@@ -15,9 +15,9 @@
 #include <string>
 #include <vector>
 
-#include "analysis/metrics.hpp"
-#include "engine/scenario.hpp"
-#include "engine/simulation.hpp"
+#include "quadsim/analysis/metrics.hpp"
+#include "quadsim/engine/scenario.hpp"
+#include "quadsim/engine/simulation.hpp"
 
 namespace quadsim {
 

@@ -1,4 +1,4 @@
-#include "analysis/metrics.hpp"
+#include "quadsim/analysis/metrics.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -9,7 +9,7 @@
 
 #include <fmt/format.h>
 
-#include "analysis/dft.hpp"
+#include "quadsim/analysis/dft.hpp"
 
 namespace quadsim {
 

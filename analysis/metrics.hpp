@@ -16,8 +16,8 @@
 #include <string>
 #include <vector>
 
-#include "engine/scenario.hpp"
-#include "engine/simulation.hpp"
+#include "quadsim/engine/scenario.hpp"
+#include "quadsim/engine/simulation.hpp"
 
 namespace quadsim {
 

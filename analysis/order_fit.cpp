@@ -1,4 +1,4 @@
-#include "analysis/order_fit.hpp"
+#include "quadsim/analysis/order_fit.hpp"
 
 #include <fmt/format.h>
 

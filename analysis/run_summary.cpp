@@ -1,8 +1,8 @@
-#include "analysis/run_summary.hpp"
+#include "quadsim/analysis/run_summary.hpp"
 
 #include <limits>
 
-#include "analysis/metric_registry.hpp"
+#include "quadsim/analysis/metric_registry.hpp"
 
 namespace quadsim {
 

@@ -8,8 +8,8 @@
 #include <utility>
 #include <vector>
 
-#include "engine/scenario.hpp"
-#include "engine/simulation.hpp"
+#include "quadsim/engine/scenario.hpp"
+#include "quadsim/engine/simulation.hpp"
 
 namespace quadsim {
 

@@ -1,7 +1,7 @@
 # The floor of writing a results file (bench/bare_hdf5/): the layout written with bare
 # HDF5 calls, the reference BM_PaperScenarioOutput/hdf5 is measured against.
 add_library(quadsim_bare_hdf5 STATIC bare_hdf5/bare_hdf5_writer.cpp)
-target_include_directories(quadsim_bare_hdf5 PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(quadsim_bare_hdf5 PUBLIC ${QUADSIM_BUILD_INCLUDEDIR})
 target_include_directories(quadsim_bare_hdf5 SYSTEM PUBLIC $<TARGET_PROPERTY:HDF5::HDF5,INTERFACE_INCLUDE_DIRECTORIES>)
 target_compile_definitions(quadsim_bare_hdf5 PUBLIC $<TARGET_PROPERTY:HDF5::HDF5,INTERFACE_COMPILE_DEFINITIONS>)
 target_link_libraries(quadsim_bare_hdf5 PUBLIC quadsim::io)
@@ -22,7 +22,7 @@ if(TARGET SUNDIALS::cvode_static AND TARGET SUNDIALS::nvecserial_static AND TARG
                                   SUNDIALS::sunlinsoldense_static)
 endif()
 add_library(quadsim_handwritten STATIC handwritten/handwritten_loop.cpp)
-target_include_directories(quadsim_handwritten PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(quadsim_handwritten PUBLIC ${QUADSIM_BUILD_INCLUDEDIR})
 quadsim_static_for_executables(handwritten_sundials "${handwritten_sundials_static}"
   "SUNDIALS::cvode_shared;SUNDIALS::nvecserial_shared;SUNDIALS::sunmatrixdense_shared;SUNDIALS::sunlinsoldense_shared")
 target_link_libraries(quadsim_handwritten PRIVATE Boost::headers PUBLIC ${handwritten_sundials})

@@ -12,16 +12,16 @@
 #include <string>
 #include <vector>
 
-#include "analysis/metrics.hpp"
-#include "bench/bare_hdf5/bare_hdf5_writer.hpp"
-#include "config/toml.hpp"
-#include "engine/closed_loop.hpp"
-#include "engine/simulation.hpp"
-#include "experiments/common/allocator.hpp"
-#include "experiments/common/reporting.hpp"
-#include "integrators/registry.hpp"
-#include "io/hdf5_file.hpp"
-#include "io/run_schema.hpp"
+#include "quadsim/analysis/metrics.hpp"
+#include "quadsim/bench/bare_hdf5/bare_hdf5_writer.hpp"
+#include "quadsim/config/toml.hpp"
+#include "quadsim/engine/closed_loop.hpp"
+#include "quadsim/engine/simulation.hpp"
+#include "quadsim/experiments/common/allocator.hpp"
+#include "quadsim/experiments/common/reporting.hpp"
+#include "quadsim/integrators/registry.hpp"
+#include "quadsim/io/hdf5_file.hpp"
+#include "quadsim/io/run_schema.hpp"
 
 namespace quadsim {
 namespace {

@@ -1,4 +1,4 @@
-#include "config/attributes.hpp"
+#include "quadsim/config/attributes.hpp"
 
 #include <fmt/format.h>
 

@@ -6,9 +6,9 @@
 
 #include <string>
 
-#include "config/value.hpp"
-#include "engine/scenario.hpp"
-#include "io/hdf5_file.hpp"
+#include "quadsim/config/value.hpp"
+#include "quadsim/engine/scenario.hpp"
+#include "quadsim/io/hdf5_file.hpp"
 
 namespace quadsim::config {
 

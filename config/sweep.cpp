@@ -1,4 +1,4 @@
-#include "config/sweep.hpp"
+#include "quadsim/config/sweep.hpp"
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>

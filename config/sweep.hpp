@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "engine/sweep/sweep_spec.hpp"
-#include "config/toml.hpp"
+#include "quadsim/engine/sweep/sweep_spec.hpp"
+#include "quadsim/config/toml.hpp"
 
 namespace quadsim::config {
 

@@ -1,4 +1,4 @@
-#include "config/tables.hpp"
+#include "quadsim/config/tables.hpp"
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -7,8 +7,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "config/value.hpp"
-#include "io/hdf5_file.hpp"
+#include "quadsim/config/value.hpp"
+#include "quadsim/io/hdf5_file.hpp"
 
 namespace quadsim::config {
 namespace {

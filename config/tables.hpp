@@ -7,7 +7,7 @@
 
 #include <filesystem>
 
-#include "engine/scenario.hpp"
+#include "quadsim/engine/scenario.hpp"
 
 namespace quadsim::config {
 

@@ -1,4 +1,4 @@
-#include "config/toml.hpp"
+#include "quadsim/config/toml.hpp"
 
 #include <fmt/format.h>
 
@@ -7,7 +7,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "config/tables.hpp"
+#include "quadsim/config/tables.hpp"
 
 namespace quadsim::config {
 namespace {

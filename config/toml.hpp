@@ -11,8 +11,8 @@
 
 #include <toml++/toml.h>
 
-#include "config/value.hpp"
-#include "engine/scenario.hpp"
+#include "quadsim/config/value.hpp"
+#include "quadsim/engine/scenario.hpp"
 
 namespace quadsim::config {
 

@@ -1,4 +1,4 @@
-#include "config/value.hpp"
+#include "quadsim/config/value.hpp"
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>

@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "engine/scenario.hpp"
-#include "engine/scenario_keys.hpp"
+#include "quadsim/engine/scenario.hpp"
+#include "quadsim/engine/scenario_keys.hpp"
 
 namespace quadsim::config {
 

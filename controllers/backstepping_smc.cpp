@@ -1,4 +1,4 @@
-#include "controllers/backstepping_smc.hpp"
+#include "quadsim/controllers/backstepping_smc.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -7,13 +7,13 @@
 #include <cmath>
 #include <optional>
 
-#include "controllers/boundary_layer.hpp"
-#include "controllers/controller_signals.hpp"
-#include "controllers/reaching_law.hpp"
-#include "controllers/reaching_laws/builtin.hpp"
-#include "controllers/smc_params.hpp"
-#include "models/quadrotor.hpp"
-#include "models/reference.hpp"
+#include "quadsim/controllers/boundary_layer.hpp"
+#include "quadsim/controllers/controller_signals.hpp"
+#include "quadsim/controllers/reaching_law.hpp"
+#include "quadsim/controllers/reaching_laws/builtin.hpp"
+#include "quadsim/controllers/smc_params.hpp"
+#include "quadsim/models/quadrotor.hpp"
+#include "quadsim/models/reference.hpp"
 
 namespace quadsim {
 

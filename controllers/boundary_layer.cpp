@@ -1,4 +1,4 @@
-#include "controllers/boundary_layer.hpp"
+#include "quadsim/controllers/boundary_layer.hpp"
 
 #include <bit>
 #include <cmath>

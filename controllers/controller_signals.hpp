@@ -6,9 +6,9 @@
 #include <array>
 #include <optional>
 
-#include "controllers/smc_params.hpp"
-#include "models/quadrotor.hpp"
-#include "models/reference.hpp"
+#include "quadsim/controllers/smc_params.hpp"
+#include "quadsim/models/quadrotor.hpp"
+#include "quadsim/models/reference.hpp"
 
 namespace quadsim {
 

@@ -1,8 +1,8 @@
-#include "controllers/reaching_law.hpp"
+#include "quadsim/controllers/reaching_law.hpp"
 
 #include <stdexcept>
 
-#include "controllers/reaching_laws/builtin.hpp"
+#include "quadsim/controllers/reaching_laws/builtin.hpp"
 
 namespace quadsim {
 namespace {

@@ -20,8 +20,8 @@
 #include <string_view>
 #include <vector>
 
-#include "controllers/controller_signals.hpp"
-#include "controllers/smc_params.hpp"
+#include "quadsim/controllers/controller_signals.hpp"
+#include "quadsim/controllers/smc_params.hpp"
 
 namespace quadsim {
 

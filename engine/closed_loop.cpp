@@ -1,6 +1,6 @@
-#include "engine/closed_loop.hpp"
+#include "quadsim/engine/closed_loop.hpp"
 
-#include "controllers/reaching_laws/builtin.hpp"
+#include "quadsim/controllers/reaching_laws/builtin.hpp"
 
 #include <algorithm>
 #include <cmath>

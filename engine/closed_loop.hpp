@@ -11,14 +11,14 @@
 #include <utility>
 #include <vector>
 
-#include "controllers/backstepping_smc.hpp"
-#include "engine/sampled/sampled_system.hpp"
-#include "engine/scenario.hpp"
-#include "engine/switched/switched_system.hpp"
-#include "integrators/ode_system.hpp"
-#include "models/actuator.hpp"
-#include "models/quadrotor.hpp"
-#include "models/references/helix.hpp"
+#include "quadsim/controllers/backstepping_smc.hpp"
+#include "quadsim/engine/sampled/sampled_system.hpp"
+#include "quadsim/engine/scenario.hpp"
+#include "quadsim/engine/switched/switched_system.hpp"
+#include "quadsim/integrators/ode_system.hpp"
+#include "quadsim/models/actuator.hpp"
+#include "quadsim/models/quadrotor.hpp"
+#include "quadsim/models/references/helix.hpp"
 
 namespace quadsim {
 

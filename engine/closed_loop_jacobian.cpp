@@ -11,7 +11,7 @@
 
 #include <Eigen/Core>
 
-#include "engine/closed_loop.hpp"
+#include "quadsim/engine/closed_loop.hpp"
 
 namespace quadsim {
 namespace {

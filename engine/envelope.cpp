@@ -1,4 +1,4 @@
-#include "engine/envelope.hpp"
+#include "quadsim/engine/envelope.hpp"
 
 #include <fmt/format.h>
 
@@ -6,7 +6,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "models/quadrotor.hpp"
+#include "quadsim/models/quadrotor.hpp"
 
 namespace quadsim {
 

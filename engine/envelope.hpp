@@ -8,8 +8,8 @@
 #include <span>
 #include <vector>
 
-#include "engine/scenario.hpp"
-#include "engine/stop_functions.hpp"
+#include "quadsim/engine/scenario.hpp"
+#include "quadsim/engine/stop_functions.hpp"
 
 namespace quadsim {
 

@@ -1,4 +1,4 @@
-#include "engine/scenario.hpp"
+#include "quadsim/engine/scenario.hpp"
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -7,11 +7,11 @@
 #include <cmath>
 #include <limits>
 
-#include "engine/closed_loop.hpp"
-#include "engine/scenario_keys.hpp"
-#include "integrators/registry.hpp"
-#include "models/disturbance.hpp"
-#include "models/reference.hpp"
+#include "quadsim/engine/closed_loop.hpp"
+#include "quadsim/engine/scenario_keys.hpp"
+#include "quadsim/integrators/registry.hpp"
+#include "quadsim/models/disturbance.hpp"
+#include "quadsim/models/reference.hpp"
 
 namespace quadsim {
 

@@ -10,14 +10,14 @@
 #include <string>
 #include <string_view>
 
-#include "controllers/smc_params.hpp"
-#include "engine/switched/switched_system.hpp"
-#include "integrators/integrator.hpp"
-#include "models/disturbance.hpp"
-#include "models/quadrotor.hpp"
-#include "models/quadrotor_params.hpp"
-#include "models/reference.hpp"
-#include "models/component.hpp"
+#include "quadsim/controllers/smc_params.hpp"
+#include "quadsim/engine/switched/switched_system.hpp"
+#include "quadsim/integrators/integrator.hpp"
+#include "quadsim/models/disturbance.hpp"
+#include "quadsim/models/quadrotor.hpp"
+#include "quadsim/models/quadrotor_params.hpp"
+#include "quadsim/models/reference.hpp"
+#include "quadsim/models/component.hpp"
 
 namespace quadsim {
 

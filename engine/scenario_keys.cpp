@@ -1,4 +1,4 @@
-#include "engine/scenario_keys.hpp"
+#include "quadsim/engine/scenario_keys.hpp"
 
 #include <fmt/format.h>
 
@@ -9,10 +9,10 @@
 #include <mutex>
 #include <set>
 
-#include "controllers/reaching_law.hpp"
-#include "integrators/registry.hpp"
-#include "models/disturbance.hpp"
-#include "models/reference.hpp"
+#include "quadsim/controllers/reaching_law.hpp"
+#include "quadsim/integrators/registry.hpp"
+#include "quadsim/models/disturbance.hpp"
+#include "quadsim/models/reference.hpp"
 
 namespace quadsim {
 

@@ -17,8 +17,8 @@
 #include <variant>
 #include <vector>
 
-#include "engine/scenario.hpp"
-#include "models/component.hpp"
+#include "quadsim/engine/scenario.hpp"
+#include "quadsim/models/component.hpp"
 
 namespace quadsim {
 

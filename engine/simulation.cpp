@@ -1,4 +1,4 @@
-#include "engine/simulation.hpp"
+#include "quadsim/engine/simulation.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -8,11 +8,11 @@
 
 #include <fmt/format.h>
 
-#include "engine/envelope.hpp"
-#include "engine/sampled/sample_driver.hpp"
-#include "engine/simulator.hpp"
-#include "engine/switched/event_driver.hpp"
-#include "integrators/registry.hpp"
+#include "quadsim/engine/envelope.hpp"
+#include "quadsim/engine/sampled/sample_driver.hpp"
+#include "quadsim/engine/simulator.hpp"
+#include "quadsim/engine/switched/event_driver.hpp"
+#include "quadsim/integrators/registry.hpp"
 
 namespace quadsim {
 

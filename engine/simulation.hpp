@@ -8,10 +8,10 @@
 #include <string>
 #include <vector>
 
-#include "engine/closed_loop.hpp"
-#include "engine/scenario.hpp"
-#include "engine/step_check.hpp"
-#include "integrators/integrator.hpp"
+#include "quadsim/engine/closed_loop.hpp"
+#include "quadsim/engine/scenario.hpp"
+#include "quadsim/engine/step_check.hpp"
+#include "quadsim/integrators/integrator.hpp"
 
 namespace quadsim {
 

@@ -1,4 +1,4 @@
-#include "engine/simulator.hpp"
+#include "quadsim/engine/simulator.hpp"
 
 #include <fmt/format.h>
 
@@ -8,7 +8,7 @@
 #include <limits>
 #include <optional>
 
-#include "integrators/session.hpp"
+#include "quadsim/integrators/session.hpp"
 
 namespace quadsim {
 namespace {

@@ -13,9 +13,9 @@
 #include <string>
 #include <vector>
 
-#include "engine/stop_functions.hpp"
-#include "integrators/integrator.hpp"
-#include "integrators/run_status.hpp"
+#include "quadsim/engine/stop_functions.hpp"
+#include "quadsim/integrators/integrator.hpp"
+#include "quadsim/integrators/run_status.hpp"
 
 namespace quadsim {
 

@@ -1,4 +1,4 @@
-#include "engine/step_check.hpp"
+#include "quadsim/engine/step_check.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,8 +8,8 @@
 #include <Eigen/Eigenvalues>
 #include <fmt/format.h>
 
-#include "engine/closed_loop.hpp"
-#include "engine/simulation.hpp"
+#include "quadsim/engine/closed_loop.hpp"
+#include "quadsim/engine/simulation.hpp"
 
 namespace quadsim {
 

@@ -7,8 +7,8 @@
 #include <span>
 #include <vector>
 
-#include "integrators/ode_system.hpp"
-#include "integrators/run_status.hpp"
+#include "quadsim/integrators/ode_system.hpp"
+#include "quadsim/integrators/run_status.hpp"
 
 namespace quadsim {
 

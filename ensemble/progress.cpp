@@ -1,4 +1,4 @@
-#include "ensemble/progress.hpp"
+#include "quadsim/ensemble/progress.hpp"
 
 #include <fmt/format.h>
 #include <unistd.h>
@@ -7,7 +7,7 @@
 #include <cstdio>
 #include <utility>
 
-#include "integrators/run_status.hpp"
+#include "quadsim/integrators/run_status.hpp"
 
 namespace quadsim::ensemble {
 

@@ -1,4 +1,4 @@
-#include "ensemble/run_file.hpp"
+#include "quadsim/ensemble/run_file.hpp"
 
 #include <fmt/format.h>
 
@@ -6,11 +6,11 @@
 #include <limits>
 #include <optional>
 
-#include "analysis/metric_registry.hpp"
-#include "config/attributes.hpp"
-#include "integrators/registry.hpp"
-#include "io/provenance.hpp"
-#include "io/run_schema.hpp"
+#include "quadsim/analysis/metric_registry.hpp"
+#include "quadsim/config/attributes.hpp"
+#include "quadsim/integrators/registry.hpp"
+#include "quadsim/io/provenance.hpp"
+#include "quadsim/io/run_schema.hpp"
 
 namespace quadsim::ensemble {
 

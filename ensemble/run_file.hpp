@@ -7,10 +7,10 @@
 #include <cstddef>
 #include <string>
 
-#include "config/toml.hpp"
-#include "engine/scenario.hpp"
-#include "engine/simulation.hpp"
-#include "io/hdf5_file.hpp"
+#include "quadsim/config/toml.hpp"
+#include "quadsim/engine/scenario.hpp"
+#include "quadsim/engine/simulation.hpp"
+#include "quadsim/io/hdf5_file.hpp"
 
 namespace quadsim::ensemble {
 

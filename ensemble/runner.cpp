@@ -1,4 +1,4 @@
-#include "ensemble/runner.hpp"
+#include "quadsim/ensemble/runner.hpp"
 
 #include <fmt/format.h>
 
@@ -10,12 +10,12 @@
 #include <fstream>
 #include <thread>
 
-#include "config/attributes.hpp"
-#include "ensemble/run_file.hpp"
-#include "io/output_lock.hpp"
-#include "io/output_path.hpp"
-#include "io/run_schema.hpp"
-#include "ensemble/progress.hpp"
+#include "quadsim/config/attributes.hpp"
+#include "quadsim/ensemble/run_file.hpp"
+#include "quadsim/io/output_lock.hpp"
+#include "quadsim/io/output_path.hpp"
+#include "quadsim/io/run_schema.hpp"
+#include "quadsim/ensemble/progress.hpp"
 
 namespace quadsim::ensemble {
 

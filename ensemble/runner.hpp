@@ -18,7 +18,7 @@
 #include <thread>
 #include <vector>
 
-#include "ensemble/sweep_job.hpp"
+#include "quadsim/ensemble/sweep_job.hpp"
 
 namespace quadsim::ensemble {
 

@@ -1,14 +1,14 @@
-#include "ensemble/sweep_job.hpp"
+#include "quadsim/ensemble/sweep_job.hpp"
 
 #include <fmt/format.h>
 
 #include <chrono>
 #include <cmath>
 
-#include "analysis/run_summary.hpp"
-#include "ensemble/run_file.hpp"
-#include "engine/sweep/random.hpp"
-#include "io/provenance.hpp"
+#include "quadsim/analysis/run_summary.hpp"
+#include "quadsim/ensemble/run_file.hpp"
+#include "quadsim/engine/sweep/random.hpp"
+#include "quadsim/io/provenance.hpp"
 
 namespace quadsim::ensemble {
 

@@ -7,10 +7,10 @@
 #include <memory>
 #include <string>
 
-#include "engine/simulation.hpp"
-#include "config/sweep.hpp"
-#include "io/hdf5_file.hpp"
-#include "io/summary_table.hpp"
+#include "quadsim/engine/simulation.hpp"
+#include "quadsim/config/sweep.hpp"
+#include "quadsim/io/hdf5_file.hpp"
+#include "quadsim/io/summary_table.hpp"
 
 namespace quadsim::ensemble {
 

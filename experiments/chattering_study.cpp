@@ -29,14 +29,14 @@
 #include <thread>
 #include <vector>
 
-#include "analysis/chattering_study.hpp"
-#include "config/toml.hpp"
-#include "ensemble/runner.hpp"
-#include "experiments/common/options.hpp"
-#include "experiments/common/plotting.hpp"
-#include "experiments/common/reporting.hpp"
-#include "integrators/registry.hpp"
-#include "io/output_path.hpp"
+#include "quadsim/analysis/chattering_study.hpp"
+#include "quadsim/config/toml.hpp"
+#include "quadsim/ensemble/runner.hpp"
+#include "quadsim/experiments/common/options.hpp"
+#include "quadsim/experiments/common/plotting.hpp"
+#include "quadsim/experiments/common/reporting.hpp"
+#include "quadsim/integrators/registry.hpp"
+#include "quadsim/io/output_path.hpp"
 
 using namespace quadsim;
 using namespace quadsim::cli;

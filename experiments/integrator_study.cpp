@@ -32,16 +32,16 @@
 #include <string>
 #include <vector>
 
-#include "config/toml.hpp"
-#include "ensemble/runner.hpp"
-#include "experiments/common/options.hpp"
-#include "experiments/common/plotting.hpp"
-#include "experiments/common/progress.hpp"
-#include "experiments/common/reporting.hpp"
-#include "io/output_path.hpp"
-#include "io/run_schema.hpp"
-#include "analysis/integrator_study.hpp"
-#include "integrators/registry.hpp"
+#include "quadsim/config/toml.hpp"
+#include "quadsim/ensemble/runner.hpp"
+#include "quadsim/experiments/common/options.hpp"
+#include "quadsim/experiments/common/plotting.hpp"
+#include "quadsim/experiments/common/progress.hpp"
+#include "quadsim/experiments/common/reporting.hpp"
+#include "quadsim/io/output_path.hpp"
+#include "quadsim/io/run_schema.hpp"
+#include "quadsim/analysis/integrator_study.hpp"
+#include "quadsim/integrators/registry.hpp"
 
 using namespace quadsim;
 using namespace quadsim::cli;

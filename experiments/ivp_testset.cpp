@@ -31,15 +31,15 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
-#include "experiments/common/allocator.hpp"
-#include "experiments/common/interrupts.hpp"
-#include "experiments/common/options.hpp"
-#include "experiments/common/plotting.hpp"
-#include "integrators/registry.hpp"
-#include "io/hdf5_file.hpp"
-#include "io/output_path.hpp"
-#include "io/provenance.hpp"
-#include "integrators/testset/problems.hpp"
+#include "quadsim/experiments/common/allocator.hpp"
+#include "quadsim/experiments/common/interrupts.hpp"
+#include "quadsim/experiments/common/options.hpp"
+#include "quadsim/experiments/common/plotting.hpp"
+#include "quadsim/integrators/registry.hpp"
+#include "quadsim/io/hdf5_file.hpp"
+#include "quadsim/io/output_path.hpp"
+#include "quadsim/io/provenance.hpp"
+#include "quadsim/integrators/testset/problems.hpp"
 
 namespace {
 

@@ -5,11 +5,11 @@
 
 #include <iostream>
 
-#include "config/toml.hpp"
-#include "experiments/common/options.hpp"
-#include "experiments/common/progress.hpp"
-#include "experiments/common/reporting.hpp"
-#include "io/run_schema.hpp"
+#include "quadsim/config/toml.hpp"
+#include "quadsim/experiments/common/options.hpp"
+#include "quadsim/experiments/common/progress.hpp"
+#include "quadsim/experiments/common/reporting.hpp"
+#include "quadsim/io/run_schema.hpp"
 
 using namespace quadsim;
 using namespace quadsim::cli;

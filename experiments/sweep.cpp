@@ -15,13 +15,13 @@
 #include <iostream>
 #include <thread>
 
-#include "experiments/common/options.hpp"
-#include "experiments/common/reporting.hpp"
-#include "config/sweep.hpp"
-#include "ensemble/runner.hpp"
-#include "ensemble/sweep_job.hpp"
+#include "quadsim/experiments/common/options.hpp"
+#include "quadsim/experiments/common/reporting.hpp"
+#include "quadsim/config/sweep.hpp"
+#include "quadsim/ensemble/runner.hpp"
+#include "quadsim/ensemble/sweep_job.hpp"
 #ifdef QUADSIM_WITH_MPI
-#include "experiments/sweep/mpi_workers.hpp"
+#include "quadsim/experiments/sweep/mpi_workers.hpp"
 #endif
 
 using namespace quadsim;

@@ -1,11 +1,11 @@
-#include "fuzz/config_input.hpp"
+#include "quadsim/fuzz/config_input.hpp"
 
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 
-#include "config/attributes.hpp"
-#include "config/toml.hpp"
+#include "quadsim/config/attributes.hpp"
+#include "quadsim/config/toml.hpp"
 
 namespace quadsim::fuzz {
 

@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <string_view>
 
-#include "fuzz/config_input.hpp"
+#include "quadsim/fuzz/config_input.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   quadsim::fuzz::check_config_input(std::string_view(reinterpret_cast<const char*>(data), size));

@@ -1,4 +1,4 @@
-#include "fuzz/sweep_input.hpp"
+#include "quadsim/fuzz/sweep_input.hpp"
 
 #include <toml++/toml.h>
 
@@ -7,10 +7,10 @@
 #include <cstdlib>
 #include <string>
 
-#include "engine/scenario.hpp"
-#include "engine/sweep/sweep_spec.hpp"
-#include "config/sweep.hpp"
-#include "fuzz/config_input.hpp"
+#include "quadsim/engine/scenario.hpp"
+#include "quadsim/engine/sweep/sweep_spec.hpp"
+#include "quadsim/config/sweep.hpp"
+#include "quadsim/fuzz/config_input.hpp"
 
 namespace quadsim::fuzz {
 

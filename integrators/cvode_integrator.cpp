@@ -1,4 +1,4 @@
-#include "integrators/cvode_integrator.hpp"
+#include "quadsim/integrators/cvode_integrator.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -19,8 +19,8 @@
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 #include <sunnonlinsol/sunnonlinsol_newton.h>
 
-#include "integrators/cvode_kernels.hpp"
-#include "integrators/session.hpp"
+#include "quadsim/integrators/cvode_kernels.hpp"
+#include "quadsim/integrators/session.hpp"
 
 namespace quadsim {
 namespace {

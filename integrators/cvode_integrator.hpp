@@ -8,7 +8,7 @@
 
 #include <string_view>
 
-#include "integrators/integrator.hpp"
+#include "quadsim/integrators/integrator.hpp"
 
 namespace quadsim {
 

@@ -1,4 +1,4 @@
-#include "integrators/cvode_kernels.hpp"
+#include "quadsim/integrators/cvode_kernels.hpp"
 
 #include <nvector/nvector_serial.h>
 #include <sunmatrix/sunmatrix_dense.h>

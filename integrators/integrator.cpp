@@ -1,5 +1,5 @@
-#include "integrators/integrator.hpp"
-#include "integrators/session.hpp"
+#include "quadsim/integrators/integrator.hpp"
+#include "quadsim/integrators/session.hpp"
 
 #include <algorithm>
 #include <chrono>

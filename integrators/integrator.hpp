@@ -14,8 +14,8 @@
 #include <utility>
 #include <vector>
 
-#include "integrators/ode_system.hpp"
-#include "integrators/run_status.hpp"
+#include "quadsim/integrators/ode_system.hpp"
+#include "quadsim/integrators/run_status.hpp"
 
 namespace quadsim {
 

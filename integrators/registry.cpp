@@ -1,9 +1,9 @@
-#include "integrators/registry.hpp"
+#include "quadsim/integrators/registry.hpp"
 
 #include <array>
 #include <stdexcept>
 
-#include "integrators/cvode_integrator.hpp"
+#include "quadsim/integrators/cvode_integrator.hpp"
 
 namespace quadsim {
 namespace {

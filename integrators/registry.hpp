@@ -9,7 +9,7 @@
 #include <string>
 #include <string_view>
 
-#include "integrators/integrator.hpp"
+#include "quadsim/integrators/integrator.hpp"
 
 namespace quadsim {
 

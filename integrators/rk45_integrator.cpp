@@ -16,8 +16,8 @@
 #include <boost/numeric/odeint/stepper/controlled_runge_kutta.hpp>
 #include <boost/numeric/odeint/stepper/runge_kutta_dopri5.hpp>
 
-#include "integrators/integrator.hpp"
-#include "integrators/root_location.hpp"
+#include "quadsim/integrators/integrator.hpp"
+#include "quadsim/integrators/root_location.hpp"
 
 namespace quadsim {
 namespace {

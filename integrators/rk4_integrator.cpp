@@ -13,8 +13,8 @@
 #include <cmath>
 #include <vector>
 
-#include "integrators/integrator.hpp"
-#include "integrators/root_location.hpp"
+#include "quadsim/integrators/integrator.hpp"
+#include "quadsim/integrators/root_location.hpp"
 
 namespace quadsim {
 namespace {

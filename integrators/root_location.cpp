@@ -1,4 +1,4 @@
-#include "integrators/root_location.hpp"
+#include "quadsim/integrators/root_location.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -11,9 +11,9 @@
 #include <string_view>
 #include <vector>
 
-#include "integrators/integrator.hpp"
-#include "integrators/ode_system.hpp"
-#include "integrators/session.hpp"
+#include "quadsim/integrators/integrator.hpp"
+#include "quadsim/integrators/ode_system.hpp"
+#include "quadsim/integrators/session.hpp"
 
 namespace quadsim {
 

@@ -1,4 +1,4 @@
-#include "integrators/session.hpp"
+#include "quadsim/integrators/session.hpp"
 
 #include <algorithm>
 #include <chrono>

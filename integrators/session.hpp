@@ -18,9 +18,9 @@
 #include <type_traits>
 #include <vector>
 
-#include "integrators/integrator.hpp"
-#include "integrators/ode_system.hpp"
-#include "integrators/run_status.hpp"
+#include "quadsim/integrators/integrator.hpp"
+#include "quadsim/integrators/ode_system.hpp"
+#include "quadsim/integrators/run_status.hpp"
 
 namespace quadsim {
 

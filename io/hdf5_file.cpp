@@ -1,4 +1,4 @@
-#include "io/hdf5_file.hpp"
+#include "quadsim/io/hdf5_file.hpp"
 
 #include <fcntl.h>
 #include <signal.h>
@@ -16,8 +16,8 @@
 
 #include <fmt/format.h>
 
-#include "io/hdf5_handle.hpp"
-#include "io/output_path.hpp"
+#include "quadsim/io/hdf5_handle.hpp"
+#include "quadsim/io/output_path.hpp"
 
 namespace quadsim {
 

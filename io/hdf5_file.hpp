@@ -24,7 +24,7 @@
 #include <variant>
 #include <vector>
 
-#include "io/output_lock.hpp"
+#include "quadsim/io/output_lock.hpp"
 
 namespace quadsim {
 

@@ -1,4 +1,4 @@
-#include "io/output_lock.hpp"
+#include "quadsim/io/output_lock.hpp"
 
 #include <fcntl.h>
 #include <sys/file.h>
@@ -11,8 +11,8 @@
 
 #include <fmt/format.h>
 
-#include "io/hdf5_file.hpp"
-#include "io/output_path.hpp"
+#include "quadsim/io/hdf5_file.hpp"
+#include "quadsim/io/output_path.hpp"
 
 namespace quadsim {
 

@@ -1,4 +1,4 @@
-#include "io/output_path.hpp"
+#include "quadsim/io/output_path.hpp"
 
 #include <dirent.h>
 #include <fcntl.h>

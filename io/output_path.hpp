@@ -9,7 +9,7 @@
 #include <string>
 #include <string_view>
 
-#include "io/hdf5_file.hpp"
+#include "quadsim/io/hdf5_file.hpp"
 
 namespace quadsim {
 

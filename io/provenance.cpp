@@ -1,4 +1,4 @@
-#include "io/provenance.hpp"
+#include "quadsim/io/provenance.hpp"
 
 #include "quadsim_git_commit.h"
 

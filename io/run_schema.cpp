@@ -1,4 +1,4 @@
-#include "io/run_schema.hpp"
+#include "quadsim/io/run_schema.hpp"
 
 #include <fmt/format.h>
 
@@ -6,7 +6,7 @@
 #include <cmath>
 #include <string_view>
 
-#include "controllers/smc_params.hpp"
+#include "quadsim/controllers/smc_params.hpp"
 
 namespace quadsim {
 

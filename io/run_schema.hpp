@@ -5,8 +5,8 @@
 #include <filesystem>
 #include <string>
 
-#include "engine/simulation.hpp"
-#include "io/hdf5_file.hpp"
+#include "quadsim/engine/simulation.hpp"
+#include "quadsim/io/hdf5_file.hpp"
 
 namespace quadsim {
 

@@ -1,4 +1,4 @@
-#include "io/summary_table.hpp"
+#include "quadsim/io/summary_table.hpp"
 
 #include <fmt/format.h>
 #include <hdf5.h>
@@ -12,8 +12,8 @@
 #include <system_error>
 #include <utility>
 
-#include "io/hdf5_handle.hpp"
-#include "io/output_path.hpp"
+#include "quadsim/io/hdf5_handle.hpp"
+#include "quadsim/io/output_path.hpp"
 
 namespace quadsim {
 

@@ -19,7 +19,7 @@
 #include <utility>
 #include <vector>
 
-#include "io/hdf5_file.hpp"
+#include "quadsim/io/hdf5_file.hpp"
 
 namespace quadsim {
 

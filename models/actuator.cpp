@@ -1,4 +1,4 @@
-#include "models/actuator.hpp"
+#include "quadsim/models/actuator.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -5,7 +5,7 @@
 #include <array>
 #include <span>
 
-#include "models/quadrotor.hpp"
+#include "quadsim/models/quadrotor.hpp"
 
 namespace quadsim {
 

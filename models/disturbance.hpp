@@ -8,7 +8,7 @@
 #include <string_view>
 #include <vector>
 
-#include "models/component.hpp"
+#include "quadsim/models/component.hpp"
 
 namespace quadsim {
 

@@ -1,4 +1,4 @@
-#include "models/quadrotor.hpp"
+#include "quadsim/models/quadrotor.hpp"
 
 #include <algorithm>
 #include <cmath>

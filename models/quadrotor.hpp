@@ -6,7 +6,7 @@
 #include <array>
 #include <cmath>
 
-#include "models/quadrotor_params.hpp"
+#include "quadsim/models/quadrotor_params.hpp"
 
 namespace quadsim {
 

@@ -6,7 +6,7 @@
 #include <cmath>
 #include <memory>
 
-#include "models/component.hpp"
+#include "quadsim/models/component.hpp"
 
 namespace quadsim {
 

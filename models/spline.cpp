@@ -1,4 +1,4 @@
-#include "models/spline.hpp"
+#include "quadsim/models/spline.hpp"
 
 #include <algorithm>
 #include <cmath>

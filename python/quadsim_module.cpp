@@ -27,20 +27,20 @@
 #include <utility>
 #include <vector>
 
-#include "engine/scenario.hpp"
-#include "engine/scenario_keys.hpp"
-#include "engine/simulation.hpp"
-#include "config/attributes.hpp"
-#include "config/sweep.hpp"
-#include "config/tables.hpp"
-#include "config/toml.hpp"
-#include "ensemble/run_file.hpp"
-#include "ensemble/runner.hpp"
-#include "ensemble/sweep_job.hpp"
-#include "io/hdf5_file.hpp"
-#include "io/output_path.hpp"
-#include "io/provenance.hpp"
-#include "io/run_schema.hpp"
+#include "quadsim/engine/scenario.hpp"
+#include "quadsim/engine/scenario_keys.hpp"
+#include "quadsim/engine/simulation.hpp"
+#include "quadsim/config/attributes.hpp"
+#include "quadsim/config/sweep.hpp"
+#include "quadsim/config/tables.hpp"
+#include "quadsim/config/toml.hpp"
+#include "quadsim/ensemble/run_file.hpp"
+#include "quadsim/ensemble/runner.hpp"
+#include "quadsim/ensemble/sweep_job.hpp"
+#include "quadsim/io/hdf5_file.hpp"
+#include "quadsim/io/output_path.hpp"
+#include "quadsim/io/provenance.hpp"
+#include "quadsim/io/run_schema.hpp"
 
 namespace py = pybind11;
 using namespace quadsim;

@@ -5,6 +5,8 @@
 #   python (config uses engine and io; ensemble config, analysis, engine and io; fuzz/
 #   uses experiments; bench/ uses everything);
 #   integrators (and their test problems, integrators/testset) use nothing of ours.
+# Our headers are included as "quadsim/<folder>/..."; an include without that prefix is
+# a violation too.
 # Usage: cmake -DSOURCE_DIR=<repository> -P scripts/check_layering.cmake
 if(NOT SOURCE_DIR)
   message(FATAL_ERROR "check_layering: pass -DSOURCE_DIR=<repository>")
@@ -51,7 +53,7 @@ foreach(layer IN LISTS layers)
     endif()
     file(STRINGS ${SOURCE_DIR}/${file} includes REGEX "^[ \t]*#[ \t]*include[ \t]*[\"<]")
     foreach(line IN LISTS includes)
-      if(line MATCHES "#[ \t]*include[ \t]*\"([^\"]+)\"")
+      if(line MATCHES "#[ \t]*include[ \t]*[\"<]quadsim/([^\">]+)[\">]")
         set(target "${CMAKE_MATCH_1}")
         if(target MATCHES "/")
           layer_of("${target}" target_layer)
@@ -61,6 +63,14 @@ foreach(layer IN LISTS layers)
             message("layering: ${file} (${layer}) includes \"${target}\" (${target_layer})")
             math(EXPR violations "${violations} + 1")
           endif()
+        endif()
+      endif()
+      # Our headers are included by their namespaced path only (CMakeLists.txt).
+      if(line MATCHES "#[ \t]*include[ \t]*[\"<]([a-z_]+)/[^\">]+[\">]")
+        list(FIND layers ${CMAKE_MATCH_1} bare)
+        if(bare GREATER_EQUAL 0)
+          message("layering: ${file} (${layer}) includes a header of ours without its quadsim/ prefix: ${line}")
+          math(EXPR violations "${violations} + 1")
         endif()
       endif()
       # bench/bare_hdf5/ is the exception: the results layout written with bare HDF5

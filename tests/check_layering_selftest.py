@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """The layering check must fail on a tree that breaks the layering and pass on one that
 does not: a models/ header including an engine/ header, HDF5 outside io/, and
-integrators/ including a quadrotor header are each caught.
+integrators/ including a quadrotor header, and a header of ours included without its
+quadsim/ prefix are each caught.
 
 Usage: check_layering_selftest.py CMAKE check_layering.cmake
 """
@@ -26,18 +27,19 @@ def main():
     cmake, script = sys.argv[1], sys.argv[2]
     clean = {
         "models/a.hpp": "#pragma once\n#include <cmath>\n",
-        "controllers/c.hpp": '#include "models/a.hpp"\n',
-        "engine/e.hpp": '#include "controllers/c.hpp"\n#include "integrators/i.hpp"\n',
+        "controllers/c.hpp": '#include "quadsim/models/a.hpp"\n',
+        "engine/e.hpp": '#include "quadsim/controllers/c.hpp"\n#include <quadsim/integrators/i.hpp>\n',
         "integrators/i.hpp": "#pragma once\n",
-        "io/f.cpp": '#include <hdf5.h>\n#include "engine/e.hpp"\n',
-        "experiments/x.cpp": '#include "io/f.hpp"\n#include "integrators/testset/p.hpp"\n',
+        "io/f.cpp": '#include <hdf5.h>\n#include "quadsim/engine/e.hpp"\n',
+        "experiments/x.cpp": '#include "quadsim/io/f.hpp"\n#include "quadsim/integrators/testset/p.hpp"\n',
     }
     broken = {
-        "models/bad.hpp": '#include "engine/e.hpp"\n',
+        "models/bad.hpp": '#include "quadsim/engine/e.hpp"\n',
         "analysis/bad.cpp": "#include <hdf5.h>\n",
-        "integrators/bad.cpp": '#include "models/a.hpp"\n',
-        "engine/bad.cpp": '#include "analysis/m.hpp"\n',
-        "integrators/worse.cpp": '#include "integrators/testset/p.hpp"\n',
+        "integrators/bad.cpp": '#include "quadsim/models/a.hpp"\n',
+        "engine/bad.cpp": '#include "quadsim/analysis/m.hpp"\n',
+        "integrators/worse.cpp": '#include "quadsim/integrators/testset/p.hpp"\n',
+        "controllers/unprefixed.hpp": '#include "models/a.hpp"\n',
     }
     failures = []
     with tempfile.TemporaryDirectory() as d:

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "engine/simulation.hpp"
+#include "quadsim/engine/simulation.hpp"
 
 namespace quadsim::testing {
 

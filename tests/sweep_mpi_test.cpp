@@ -5,7 +5,7 @@
 
 #include <chrono>
 
-#include "io/run_schema.hpp"
+#include "quadsim/io/run_schema.hpp"
 #include "run_binary.hpp"
 #include "sweep_test_support.hpp"
 

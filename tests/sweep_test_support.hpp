@@ -16,7 +16,7 @@
 #include <thread>
 #include <vector>
 
-#include "io/summary_table.hpp"
+#include "quadsim/io/summary_table.hpp"
 
 namespace quadsim::testing {
 

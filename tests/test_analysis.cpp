@@ -10,9 +10,9 @@
 #include <stdexcept>
 #include <vector>
 
-#include "analysis/integrator_study.hpp"
-#include "analysis/metrics.hpp"
-#include "analysis/order_fit.hpp"
+#include "quadsim/analysis/integrator_study.hpp"
+#include "quadsim/analysis/metrics.hpp"
+#include "quadsim/analysis/order_fit.hpp"
 
 namespace quadsim {
 namespace {

@@ -5,10 +5,10 @@
 #include <filesystem>
 #include <fstream>
 
-#include "io/hdf5_file.hpp"
-#include "io/provenance.hpp"
-#include "io/run_schema.hpp"
-#include "tests/run_binary.hpp"
+#include "quadsim/io/hdf5_file.hpp"
+#include "quadsim/io/provenance.hpp"
+#include "quadsim/io/run_schema.hpp"
+#include "quadsim/tests/run_binary.hpp"
 
 namespace quadsim {
 namespace {

@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "io/hdf5_file.hpp"
-#include "tests/run_binary.hpp"
+#include "quadsim/io/hdf5_file.hpp"
+#include "quadsim/tests/run_binary.hpp"
 
 namespace quadsim {
 namespace {

@@ -2,7 +2,7 @@
 // and nothing written for bad input; the results file of a good run.
 #include <gtest/gtest.h>
 
-#include "tests/run_binary.hpp"
+#include "quadsim/tests/run_binary.hpp"
 #include <sys/resource.h>
 #include <sys/wait.h>
 
@@ -17,13 +17,13 @@
 #include <filesystem>
 #include <fstream>
 
-#include "io/hdf5_file.hpp"
-#include "io/provenance.hpp"
-#include "io/run_schema.hpp"
-#include "experiments/common/allocator.hpp"
-#include "config/attributes.hpp"
-#include "config/toml.hpp"
-#include "tests/run_comparison.hpp"
+#include "quadsim/io/hdf5_file.hpp"
+#include "quadsim/io/provenance.hpp"
+#include "quadsim/io/run_schema.hpp"
+#include "quadsim/experiments/common/allocator.hpp"
+#include "quadsim/config/attributes.hpp"
+#include "quadsim/config/toml.hpp"
+#include "quadsim/tests/run_comparison.hpp"
 
 namespace quadsim::cli {
 namespace {

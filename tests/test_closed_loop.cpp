@@ -10,9 +10,9 @@
 #include <memory>
 #include <random>
 
-#include "engine/scenario_keys.hpp"
-#include "engine/closed_loop.hpp"
-#include "engine/simulation.hpp"
+#include "quadsim/engine/scenario_keys.hpp"
+#include "quadsim/engine/closed_loop.hpp"
+#include "quadsim/engine/simulation.hpp"
 
 namespace quadsim {
 namespace {

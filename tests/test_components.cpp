@@ -16,14 +16,14 @@
 #include <string>
 #include <vector>
 
-#include "config/toml.hpp"
-#include "engine/closed_loop.hpp"
-#include "engine/scenario_keys.hpp"
-#include "engine/simulation.hpp"
-#include "integrators/registry.hpp"
-#include "models/disturbance.hpp"
-#include "models/reference.hpp"
-#include "models/spline.hpp"
+#include "quadsim/config/toml.hpp"
+#include "quadsim/engine/closed_loop.hpp"
+#include "quadsim/engine/scenario_keys.hpp"
+#include "quadsim/engine/simulation.hpp"
+#include "quadsim/integrators/registry.hpp"
+#include "quadsim/models/disturbance.hpp"
+#include "quadsim/models/reference.hpp"
+#include "quadsim/models/spline.hpp"
 
 namespace quadsim {
 namespace {

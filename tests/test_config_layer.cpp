@@ -12,12 +12,12 @@
 #include <string>
 #include <vector>
 
-#include "config/attributes.hpp"
-#include "config/sweep.hpp"
-#include "config/toml.hpp"
-#include "engine/scenario_keys.hpp"
-#include "io/hdf5_file.hpp"
-#include "models/disturbance.hpp"
+#include "quadsim/config/attributes.hpp"
+#include "quadsim/config/sweep.hpp"
+#include "quadsim/config/toml.hpp"
+#include "quadsim/engine/scenario_keys.hpp"
+#include "quadsim/io/hdf5_file.hpp"
+#include "quadsim/models/disturbance.hpp"
 
 namespace quadsim {
 namespace {

@@ -5,10 +5,10 @@
 #include <cstring>
 #include <random>
 
-#include "controllers/backstepping_smc.hpp"
-#include "engine/scenario_keys.hpp"
-#include "engine/closed_loop.hpp"
-#include "engine/simulation.hpp"
+#include "quadsim/controllers/backstepping_smc.hpp"
+#include "quadsim/engine/scenario_keys.hpp"
+#include "quadsim/engine/closed_loop.hpp"
+#include "quadsim/engine/simulation.hpp"
 
 namespace quadsim {
 namespace {

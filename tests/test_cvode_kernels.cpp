@@ -15,7 +15,7 @@
 #include <random>
 #include <vector>
 
-#include "integrators/cvode_kernels.hpp"
+#include "quadsim/integrators/cvode_kernels.hpp"
 
 namespace quadsim::cvode_kernels {
 namespace {

@@ -9,8 +9,8 @@
 #include <random>
 #include <vector>
 
-#include "analysis/dft.hpp"
-#include "analysis/metrics.hpp"
+#include "quadsim/analysis/dft.hpp"
+#include "quadsim/analysis/metrics.hpp"
 
 namespace quadsim {
 namespace {

@@ -6,11 +6,11 @@
 #include <functional>
 #include <optional>
 
-#include "engine/scenario_keys.hpp"
-#include "engine/closed_loop.hpp"
-#include "engine/envelope.hpp"
-#include "engine/simulation.hpp"
-#include "integrators/registry.hpp"
+#include "quadsim/engine/scenario_keys.hpp"
+#include "quadsim/engine/closed_loop.hpp"
+#include "quadsim/engine/envelope.hpp"
+#include "quadsim/engine/simulation.hpp"
+#include "quadsim/integrators/registry.hpp"
 
 namespace quadsim {
 namespace {

@@ -9,13 +9,13 @@
 #include <optional>
 #include <vector>
 
-#include "engine/closed_loop.hpp"
-#include "integrators/registry.hpp"
-#include "analysis/metrics.hpp"
-#include "engine/simulation.hpp"
-#include "engine/switched/event_driver.hpp"
-#include "engine/switched/filippov.hpp"
-#include "engine/switched/moded_system.hpp"
+#include "quadsim/engine/closed_loop.hpp"
+#include "quadsim/integrators/registry.hpp"
+#include "quadsim/analysis/metrics.hpp"
+#include "quadsim/engine/simulation.hpp"
+#include "quadsim/engine/switched/event_driver.hpp"
+#include "quadsim/engine/switched/filippov.hpp"
+#include "quadsim/engine/switched/moded_system.hpp"
 
 namespace quadsim {
 namespace {

@@ -18,19 +18,19 @@
 #include <string>
 #include <vector>
 
-#include "analysis/metric_registry.hpp"
-#include "config/toml.hpp"
-#include "controllers/reaching_laws/builtin.hpp"
-#include "engine/envelope.hpp"
-#include "engine/scenario_keys.hpp"
-#include "engine/simulation.hpp"
-#include "config/sweep.hpp"
-#include "ensemble/run_file.hpp"
-#include "ensemble/sweep_job.hpp"
-#include "integrators/registry.hpp"
-#include "integrators/root_location.hpp"
-#include "models/disturbance.hpp"
-#include "models/reference.hpp"
+#include "quadsim/analysis/metric_registry.hpp"
+#include "quadsim/config/toml.hpp"
+#include "quadsim/controllers/reaching_laws/builtin.hpp"
+#include "quadsim/engine/envelope.hpp"
+#include "quadsim/engine/scenario_keys.hpp"
+#include "quadsim/engine/simulation.hpp"
+#include "quadsim/config/sweep.hpp"
+#include "quadsim/ensemble/run_file.hpp"
+#include "quadsim/ensemble/sweep_job.hpp"
+#include "quadsim/integrators/registry.hpp"
+#include "quadsim/integrators/root_location.hpp"
+#include "quadsim/models/disturbance.hpp"
+#include "quadsim/models/reference.hpp"
 
 namespace quadsim {
 namespace {

@@ -10,9 +10,9 @@
 #include <sstream>
 #include <string>
 
-#include "config/toml.hpp"
-#include "fuzz/config_input.hpp"
-#include "fuzz/sweep_input.hpp"
+#include "quadsim/config/toml.hpp"
+#include "quadsim/fuzz/config_input.hpp"
+#include "quadsim/fuzz/sweep_input.hpp"
 
 namespace quadsim {
 namespace {

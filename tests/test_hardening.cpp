@@ -28,9 +28,9 @@
 #include <thread>
 #include <vector>
 
-#include "analysis/metric_registry.hpp"
-#include "io/hdf5_file.hpp"
-#include "tests/run_binary.hpp"
+#include "quadsim/analysis/metric_registry.hpp"
+#include "quadsim/io/hdf5_file.hpp"
+#include "quadsim/tests/run_binary.hpp"
 
 namespace quadsim {
 namespace {

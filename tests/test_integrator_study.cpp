@@ -12,7 +12,7 @@
 // 1e-3 (measured 15.8), well above the reference's own error (~1e-11).
 #include <gtest/gtest.h>
 
-#include "tests/run_binary.hpp"
+#include "quadsim/tests/run_binary.hpp"
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -22,9 +22,9 @@
 #include <filesystem>
 #include <string>
 
-#include "io/hdf5_file.hpp"
-#include "io/provenance.hpp"
-#include "io/run_schema.hpp"
+#include "quadsim/io/hdf5_file.hpp"
+#include "quadsim/io/provenance.hpp"
+#include "quadsim/io/run_schema.hpp"
 
 namespace quadsim {
 namespace {

@@ -22,9 +22,9 @@
 #include <string>
 #include <vector>
 
-#include "integrators/integrator.hpp"
-#include "integrators/registry.hpp"
-#include "integrators/testset/problems.hpp"
+#include "quadsim/integrators/integrator.hpp"
+#include "quadsim/integrators/registry.hpp"
+#include "quadsim/integrators/testset/problems.hpp"
 
 namespace quadsim {
 namespace {

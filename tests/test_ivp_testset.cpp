@@ -32,9 +32,9 @@
 #include <utility>
 #include <vector>
 
-#include "integrators/integrator.hpp"
-#include "integrators/registry.hpp"
-#include "integrators/testset/problems.hpp"
+#include "quadsim/integrators/integrator.hpp"
+#include "quadsim/integrators/registry.hpp"
+#include "quadsim/integrators/testset/problems.hpp"
 
 namespace quadsim::testset {
 namespace {

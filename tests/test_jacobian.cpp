@@ -13,9 +13,9 @@
 #include <tuple>
 #include <vector>
 
-#include "engine/closed_loop.hpp"
-#include "engine/simulation.hpp"
-#include "integrators/registry.hpp"
+#include "quadsim/engine/closed_loop.hpp"
+#include "quadsim/engine/simulation.hpp"
+#include "quadsim/integrators/registry.hpp"
 
 namespace quadsim {
 namespace {

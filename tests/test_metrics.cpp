@@ -1,6 +1,6 @@
 // Metrics of docs/model.md §10 against closed forms of sampled sinusoids.
 
-#include "analysis/metrics.hpp"
+#include "quadsim/analysis/metrics.hpp"
 
 #include <gtest/gtest.h>
 

@@ -3,10 +3,10 @@
 
 #include <cmath>
 
-#include "integrators/integrator.hpp"
-#include "integrators/registry.hpp"
-#include "models/actuator.hpp"
-#include "models/quadrotor.hpp"
+#include "quadsim/integrators/integrator.hpp"
+#include "quadsim/integrators/registry.hpp"
+#include "quadsim/models/actuator.hpp"
+#include "quadsim/models/quadrotor.hpp"
 
 namespace quadsim {
 namespace {

@@ -5,8 +5,8 @@
 #include <filesystem>
 #include <fstream>
 
-#include "experiments/common/plotting.hpp"
-#include "tests/run_binary.hpp"
+#include "quadsim/experiments/common/plotting.hpp"
+#include "quadsim/tests/run_binary.hpp"
 
 namespace quadsim::cli {
 namespace {

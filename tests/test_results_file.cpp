@@ -1,10 +1,10 @@
 // The HDF5 results file (docs/results_format.md §2): layout, attributes, bitwise round trip, and the
 // temporary-file + rename protocol.
 
-#include "io/hdf5_file.hpp"
-#include "io/output_path.hpp"
-#include "io/provenance.hpp"
-#include "io/run_schema.hpp"
+#include "quadsim/io/hdf5_file.hpp"
+#include "quadsim/io/output_path.hpp"
+#include "quadsim/io/provenance.hpp"
+#include "quadsim/io/run_schema.hpp"
 
 #include "quadsim_git_commit.h"
 #include "run_comparison.hpp"

@@ -10,10 +10,10 @@
 #include <string>
 #include <vector>
 
-#include "engine/scenario_keys.hpp"
-#include "engine/simulation.hpp"
-#include "engine/step_check.hpp"
-#include "integrators/registry.hpp"
+#include "quadsim/engine/scenario_keys.hpp"
+#include "quadsim/engine/simulation.hpp"
+#include "quadsim/engine/step_check.hpp"
+#include "quadsim/integrators/registry.hpp"
 
 namespace quadsim {
 namespace {

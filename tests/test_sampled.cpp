@@ -10,11 +10,11 @@
 #include <limits>
 #include <numbers>
 
-#include "analysis/order_fit.hpp"
-#include "engine/closed_loop.hpp"
-#include "engine/sampled/sample_driver.hpp"
-#include "engine/simulation.hpp"
-#include "integrators/registry.hpp"
+#include "quadsim/analysis/order_fit.hpp"
+#include "quadsim/engine/closed_loop.hpp"
+#include "quadsim/engine/sampled/sample_driver.hpp"
+#include "quadsim/engine/simulation.hpp"
+#include "quadsim/integrators/registry.hpp"
 
 namespace quadsim {
 namespace {

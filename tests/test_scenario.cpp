@@ -7,10 +7,10 @@
 #include <cmath>
 #include <string>
 
-#include "engine/scenario.hpp"
-#include "engine/scenario_keys.hpp"
-#include "engine/simulation.hpp"
-#include "config/toml.hpp"
+#include "quadsim/engine/scenario.hpp"
+#include "quadsim/engine/scenario_keys.hpp"
+#include "quadsim/engine/simulation.hpp"
+#include "quadsim/config/toml.hpp"
 
 namespace quadsim {
 namespace {

@@ -18,9 +18,9 @@
 #include <string>
 #include <vector>
 
-#include "integrators/integrator.hpp"
-#include "integrators/registry.hpp"
-#include "integrators/session.hpp"
+#include "quadsim/integrators/integrator.hpp"
+#include "quadsim/integrators/registry.hpp"
+#include "quadsim/integrators/session.hpp"
 
 namespace quadsim {
 namespace {

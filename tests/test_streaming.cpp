@@ -10,12 +10,12 @@
 #include <string>
 #include <vector>
 
-#include "analysis/metric_registry.hpp"
-#include "analysis/metrics.hpp"
-#include "engine/simulation.hpp"
-#include "experiments/common/reporting.hpp"
-#include "io/hdf5_file.hpp"
-#include "io/run_schema.hpp"
+#include "quadsim/analysis/metric_registry.hpp"
+#include "quadsim/analysis/metrics.hpp"
+#include "quadsim/engine/simulation.hpp"
+#include "quadsim/experiments/common/reporting.hpp"
+#include "quadsim/io/hdf5_file.hpp"
+#include "quadsim/io/run_schema.hpp"
 #include "run_binary.hpp"
 #include "run_comparison.hpp"
 

@@ -10,8 +10,8 @@
 #include <fstream>
 #include <limits>
 
-#include "io/hdf5_file.hpp"
-#include "io/summary_table.hpp"
+#include "quadsim/io/hdf5_file.hpp"
+#include "quadsim/io/summary_table.hpp"
 #include "run_binary.hpp"
 
 namespace quadsim::testing {

@@ -7,12 +7,12 @@
 #include <chrono>
 #include <cmath>
 
-#include "controllers/backstepping_smc.hpp"
-#include "engine/closed_loop.hpp"
-#include "engine/sampled/sample_driver.hpp"
-#include "engine/simulation.hpp"
-#include "engine/switched/event_driver.hpp"
-#include "integrators/registry.hpp"
+#include "quadsim/controllers/backstepping_smc.hpp"
+#include "quadsim/engine/closed_loop.hpp"
+#include "quadsim/engine/sampled/sample_driver.hpp"
+#include "quadsim/engine/simulation.hpp"
+#include "quadsim/engine/switched/event_driver.hpp"
+#include "quadsim/integrators/registry.hpp"
 
 namespace quadsim {
 namespace {

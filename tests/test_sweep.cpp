@@ -12,13 +12,13 @@
 
 #include <fmt/format.h>
 
-#include "analysis/metrics.hpp"
-#include "engine/envelope.hpp"
-#include "engine/simulation.hpp"
-#include "config/sweep.hpp"
-#include "io/hdf5_file.hpp"
-#include "io/run_schema.hpp"
-#include "io/summary_table.hpp"
+#include "quadsim/analysis/metrics.hpp"
+#include "quadsim/engine/envelope.hpp"
+#include "quadsim/engine/simulation.hpp"
+#include "quadsim/config/sweep.hpp"
+#include "quadsim/io/hdf5_file.hpp"
+#include "quadsim/io/run_schema.hpp"
+#include "quadsim/io/summary_table.hpp"
 #include "run_binary.hpp"
 #include "sweep_test_support.hpp"
 

@@ -10,9 +10,9 @@
 #include <numeric>
 #include <vector>
 
-#include "engine/scenario_keys.hpp"
-#include "engine/sweep/random.hpp"
-#include "engine/sweep/sweep_spec.hpp"
+#include "quadsim/engine/scenario_keys.hpp"
+#include "quadsim/engine/sweep/random.hpp"
+#include "quadsim/engine/sweep/sweep_spec.hpp"
 
 namespace quadsim {
 namespace {

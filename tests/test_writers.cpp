@@ -23,9 +23,9 @@
 #include <thread>
 #include <vector>
 
-#include "io/hdf5_file.hpp"
-#include "io/output_lock.hpp"
-#include "io/summary_table.hpp"
+#include "quadsim/io/hdf5_file.hpp"
+#include "quadsim/io/output_lock.hpp"
+#include "quadsim/io/summary_table.hpp"
 #include "run_binary.hpp"
 #include "sweep_test_support.hpp"
 

@@ -1,4 +1,4 @@
-#include "bench/bare_hdf5/bare_hdf5_writer.hpp"
+#include "quadsim/bench/bare_hdf5/bare_hdf5_writer.hpp"
 
 #include <hdf5.h>
 
@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <variant>
 
-#include "io/run_schema.hpp"
+#include "quadsim/io/run_schema.hpp"
 
 namespace quadsim::bench {
 namespace {

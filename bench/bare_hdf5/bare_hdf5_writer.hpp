@@ -13,8 +13,8 @@
 #include <string>
 #include <vector>
 
-#include "engine/simulation.hpp"
-#include "io/hdf5_file.hpp"
+#include "quadsim/engine/simulation.hpp"
+#include "quadsim/io/hdf5_file.hpp"
 
 namespace quadsim::bench {
 

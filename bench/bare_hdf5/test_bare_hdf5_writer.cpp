@@ -14,11 +14,11 @@
 #include <string>
 #include <vector>
 
-#include "bench/bare_hdf5/bare_hdf5_writer.hpp"
-#include "engine/simulation.hpp"
-#include "config/toml.hpp"
-#include "experiments/common/reporting.hpp"
-#include "io/run_schema.hpp"
+#include "quadsim/bench/bare_hdf5/bare_hdf5_writer.hpp"
+#include "quadsim/engine/simulation.hpp"
+#include "quadsim/config/toml.hpp"
+#include "quadsim/experiments/common/reporting.hpp"
+#include "quadsim/io/run_schema.hpp"
 
 namespace {
 

@@ -4,7 +4,7 @@
 #include <benchmark/benchmark.h>
 #include <malloc.h>
 
-#include "bench/handwritten/handwritten_loop.hpp"
+#include "quadsim/bench/handwritten/handwritten_loop.hpp"
 
 namespace handwritten {
 namespace {

@@ -1,7 +1,7 @@
 // The paper scenario's closed loop by hand (docs/model.md §2-§6), and its integration
 // with the three integrators the engine's speed targets name.
 
-#include "bench/handwritten/handwritten_loop.hpp"
+#include "quadsim/bench/handwritten/handwritten_loop.hpp"
 
 #include <algorithm>
 #include <cmath>

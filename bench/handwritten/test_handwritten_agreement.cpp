@@ -10,9 +10,9 @@
 #include <random>
 #include <vector>
 
-#include "bench/handwritten/handwritten_loop.hpp"
-#include "engine/closed_loop.hpp"
-#include "engine/simulation.hpp"
+#include "quadsim/bench/handwritten/handwritten_loop.hpp"
+#include "quadsim/engine/closed_loop.hpp"
+#include "quadsim/engine/simulation.hpp"
 
 namespace {
 

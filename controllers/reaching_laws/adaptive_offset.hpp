@@ -3,7 +3,7 @@
 
 #include <cmath>
 
-#include "controllers/reaching_law.hpp"
+#include "quadsim/controllers/reaching_law.hpp"
 
 namespace quadsim {
 

@@ -3,11 +3,11 @@
 // ReachingLaw values (controllers/smc_params.hpp): the registry's first entries and the
 // laws the closed loop compiles a right-hand side for.
 
-#include "controllers/reaching_laws/adaptive.hpp"
-#include "controllers/reaching_laws/adaptive_integral.hpp"
-#include "controllers/reaching_laws/adaptive_offset.hpp"
-#include "controllers/reaching_laws/nominal.hpp"
-#include "controllers/reaching_laws/super_twisting.hpp"
+#include "quadsim/controllers/reaching_laws/adaptive.hpp"
+#include "quadsim/controllers/reaching_laws/adaptive_integral.hpp"
+#include "quadsim/controllers/reaching_laws/adaptive_offset.hpp"
+#include "quadsim/controllers/reaching_laws/nominal.hpp"
+#include "quadsim/controllers/reaching_laws/super_twisting.hpp"
 
 namespace quadsim {
 

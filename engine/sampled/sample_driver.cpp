@@ -1,4 +1,4 @@
-#include "engine/sampled/sample_driver.hpp"
+#include "quadsim/engine/sampled/sample_driver.hpp"
 
 #include <fmt/format.h>
 
@@ -6,7 +6,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "engine/simulator.hpp"
+#include "quadsim/engine/simulator.hpp"
 
 namespace quadsim {
 

@@ -9,10 +9,10 @@
 #include <span>
 #include <vector>
 
-#include "engine/sampled/sampled_system.hpp"
-#include "engine/simulator.hpp"
-#include "engine/stop_functions.hpp"
-#include "integrators/integrator.hpp"
+#include "quadsim/engine/sampled/sampled_system.hpp"
+#include "quadsim/engine/simulator.hpp"
+#include "quadsim/engine/stop_functions.hpp"
+#include "quadsim/integrators/integrator.hpp"
 
 namespace quadsim {
 

@@ -1,4 +1,4 @@
-#include "engine/sweep/random.hpp"
+#include "quadsim/engine/sweep/random.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "engine/sweep/sweep_spec.hpp"
+#include "quadsim/engine/sweep/sweep_spec.hpp"
 
 #include <fmt/format.h>
 

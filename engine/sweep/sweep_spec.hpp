@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "engine/scenario.hpp"
-#include "engine/scenario_keys.hpp"
-#include "engine/sweep/random.hpp"
+#include "quadsim/engine/scenario.hpp"
+#include "quadsim/engine/scenario_keys.hpp"
+#include "quadsim/engine/sweep/random.hpp"
 
 namespace quadsim {
 

@@ -1,4 +1,4 @@
-#include "engine/switched/event_driver.hpp"
+#include "quadsim/engine/switched/event_driver.hpp"
 
 #include <fmt/format.h>
 
@@ -7,10 +7,10 @@
 #include <deque>
 #include <limits>
 
-#include "engine/simulator.hpp"
-#include "engine/switched/filippov.hpp"
-#include "engine/switched/moded_system.hpp"
-#include "integrators/registry.hpp"
+#include "quadsim/engine/simulator.hpp"
+#include "quadsim/engine/switched/filippov.hpp"
+#include "quadsim/engine/switched/moded_system.hpp"
+#include "quadsim/integrators/registry.hpp"
 
 namespace quadsim {
 

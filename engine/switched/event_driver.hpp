@@ -8,12 +8,12 @@
 #include <span>
 #include <vector>
 
-#include "engine/simulator.hpp"
-#include "engine/stop_functions.hpp"
-#include "engine/switched/filippov.hpp"
-#include "engine/switched/moded_system.hpp"
-#include "engine/switched/switched_system.hpp"
-#include "integrators/integrator.hpp"
+#include "quadsim/engine/simulator.hpp"
+#include "quadsim/engine/stop_functions.hpp"
+#include "quadsim/engine/switched/filippov.hpp"
+#include "quadsim/engine/switched/moded_system.hpp"
+#include "quadsim/engine/switched/switched_system.hpp"
+#include "quadsim/integrators/integrator.hpp"
 
 namespace quadsim {
 

@@ -1,4 +1,4 @@
-#include "engine/switched/filippov.hpp"
+#include "quadsim/engine/switched/filippov.hpp"
 
 #include <Eigen/Dense>
 #include <boost/math/tools/roots.hpp>

@@ -8,7 +8,7 @@
 #include <span>
 #include <vector>
 
-#include "engine/switched/switched_system.hpp"
+#include "quadsim/engine/switched/switched_system.hpp"
 
 namespace quadsim {
 

@@ -1,6 +1,6 @@
-#include "engine/switched/moded_system.hpp"
+#include "quadsim/engine/switched/moded_system.hpp"
 
-#include "engine/switched/filippov.hpp"
+#include "quadsim/engine/switched/filippov.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -5,9 +5,9 @@
 #include <span>
 #include <vector>
 
-#include "engine/switched/filippov.hpp"
-#include "engine/switched/switched_system.hpp"
-#include "integrators/ode_system.hpp"
+#include "quadsim/engine/switched/filippov.hpp"
+#include "quadsim/engine/switched/switched_system.hpp"
+#include "quadsim/integrators/ode_system.hpp"
 
 namespace quadsim {
 

@@ -1,4 +1,4 @@
-#include "engine/switched/switched_system.hpp"
+#include "quadsim/engine/switched/switched_system.hpp"
 
 #include <algorithm>
 #include <atomic>

@@ -1,4 +1,4 @@
-#include "experiments/common/allocator.hpp"
+#include "quadsim/experiments/common/allocator.hpp"
 
 #include <cstdlib>  // brings in the C library's headers, which define __GLIBC__
 

@@ -1,4 +1,4 @@
-#include "experiments/common/interrupts.hpp"
+#include "quadsim/experiments/common/interrupts.hpp"
 
 #include <signal.h>
 #include <unistd.h>
@@ -8,7 +8,7 @@
 #include <cstdio>
 #include <iterator>
 
-#include "io/output_path.hpp"
+#include "quadsim/io/output_path.hpp"
 
 namespace quadsim::cli {
 

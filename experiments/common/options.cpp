@@ -1,4 +1,4 @@
-#include "experiments/common/options.hpp"
+#include "quadsim/experiments/common/options.hpp"
 
 namespace quadsim::cli {
 

@@ -1,4 +1,4 @@
-#include "experiments/common/plotting.hpp"
+#include "quadsim/experiments/common/plotting.hpp"
 
 #include <fmt/format.h>
 #include <fcntl.h>
@@ -9,7 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 
-#include "experiments/common/interrupts.hpp"
+#include "quadsim/experiments/common/interrupts.hpp"
 
 extern char** environ;
 

@@ -1,4 +1,4 @@
-#include "experiments/common/progress.hpp"
+#include "quadsim/experiments/common/progress.hpp"
 
 #include <unistd.h>
 
@@ -7,7 +7,7 @@
 
 #include <fmt/format.h>
 
-#include "experiments/common/interrupts.hpp"
+#include "quadsim/experiments/common/interrupts.hpp"
 
 namespace quadsim::cli {
 

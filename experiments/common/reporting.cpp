@@ -1,9 +1,9 @@
-#include "experiments/common/reporting.hpp"
+#include "quadsim/experiments/common/reporting.hpp"
 
-#include "integrators/registry.hpp"
-#include "io/run_schema.hpp"
-#include "analysis/metric_registry.hpp"
-#include "config/attributes.hpp"
+#include "quadsim/integrators/registry.hpp"
+#include "quadsim/io/run_schema.hpp"
+#include "quadsim/analysis/metric_registry.hpp"
+#include "quadsim/config/attributes.hpp"
 
 #include <fmt/format.h>
 
@@ -14,10 +14,10 @@
 #include <map>
 #include <optional>
 
-#include "experiments/common/allocator.hpp"
-#include "experiments/common/interrupts.hpp"
-#include "io/output_path.hpp"
-#include "io/provenance.hpp"
+#include "quadsim/experiments/common/allocator.hpp"
+#include "quadsim/experiments/common/interrupts.hpp"
+#include "quadsim/io/output_path.hpp"
+#include "quadsim/io/provenance.hpp"
 
 namespace quadsim::cli {
 

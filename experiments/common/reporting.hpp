@@ -9,11 +9,11 @@
 #include <functional>
 #include <string>
 
-#include "analysis/metrics.hpp"
-#include "engine/simulation.hpp"
-#include "io/hdf5_file.hpp"
-#include "ensemble/run_file.hpp"
-#include "config/toml.hpp"
+#include "quadsim/analysis/metrics.hpp"
+#include "quadsim/engine/simulation.hpp"
+#include "quadsim/io/hdf5_file.hpp"
+#include "quadsim/ensemble/run_file.hpp"
+#include "quadsim/config/toml.hpp"
 
 namespace quadsim::cli {
 

@@ -1,4 +1,4 @@
-#include "experiments/sweep/mpi_workers.hpp"
+#include "quadsim/experiments/sweep/mpi_workers.hpp"
 
 #include <fmt/format.h>
 #include <mpi.h>
@@ -14,7 +14,7 @@
 #include <mutex>
 #include <thread>
 
-#include "experiments/common/reporting.hpp"
+#include "quadsim/experiments/common/reporting.hpp"
 
 namespace quadsim::cli {
 

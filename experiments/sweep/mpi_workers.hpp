@@ -7,8 +7,8 @@
 #include <map>
 #include <vector>
 
-#include "ensemble/runner.hpp"
-#include "ensemble/sweep_job.hpp"
+#include "quadsim/ensemble/runner.hpp"
+#include "quadsim/ensemble/sweep_job.hpp"
 
 namespace quadsim::cli {
 

@@ -1,4 +1,4 @@
-#include "integrators/testset/problems.hpp"
+#include "quadsim/integrators/testset/problems.hpp"
 
 #include <algorithm>
 #include <cmath>

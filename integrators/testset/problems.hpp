@@ -20,9 +20,9 @@
 #include <string_view>
 #include <vector>
 
-#include "integrators/integrator.hpp"
-#include "integrators/ode_system.hpp"
-#include "integrators/run_status.hpp"
+#include "quadsim/integrators/integrator.hpp"
+#include "quadsim/integrators/ode_system.hpp"
+#include "quadsim/integrators/run_status.hpp"
 
 namespace quadsim::testset {
 

@@ -4,8 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "integrators/registry.hpp"
-#include "integrators/testset/problems.hpp"
+#include "quadsim/integrators/registry.hpp"
+#include "quadsim/integrators/testset/problems.hpp"
 
 namespace quadsim::testset {
 namespace {

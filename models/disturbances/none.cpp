@@ -1,6 +1,6 @@
 // none: d = 0.
 
-#include "models/disturbances/registry.hpp"
+#include "quadsim/models/disturbances/registry.hpp"
 
 namespace quadsim {
 namespace {

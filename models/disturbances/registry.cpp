@@ -1,4 +1,4 @@
-#include "models/disturbances/registry.hpp"
+#include "quadsim/models/disturbances/registry.hpp"
 
 namespace quadsim {
 

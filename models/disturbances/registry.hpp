@@ -2,7 +2,7 @@
 // The built-in disturbances, one file each (docs/extending.md §3): the entries of
 // disturbance_registry().
 
-#include "models/disturbance.hpp"
+#include "quadsim/models/disturbance.hpp"
 
 namespace quadsim {
 

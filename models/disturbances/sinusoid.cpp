@@ -1,6 +1,6 @@
 // sinusoid: d = amplitude sin(frequency t + phase) (the paper's, docs/model.md §5).
 
-#include "models/disturbances/registry.hpp"
+#include "quadsim/models/disturbances/registry.hpp"
 
 namespace quadsim {
 

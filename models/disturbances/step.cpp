@@ -1,7 +1,7 @@
 // step: d = value from t = time on, 0 before; the simulator restarts the integrator at
 // the step (Disturbance::discontinuities), so that its time is located exactly.
 
-#include "models/disturbances/registry.hpp"
+#include "quadsim/models/disturbances/registry.hpp"
 
 namespace quadsim {
 namespace {

@@ -10,7 +10,7 @@
 #include <random>
 #include <string>
 
-#include "models/disturbances/registry.hpp"
+#include "quadsim/models/disturbances/registry.hpp"
 
 namespace quadsim {
 namespace {

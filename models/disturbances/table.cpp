@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <string>
 
-#include "models/disturbances/registry.hpp"
+#include "quadsim/models/disturbances/registry.hpp"
 
 namespace quadsim {
 namespace {

@@ -1,4 +1,4 @@
-#include "models/references/helix.hpp"
+#include "quadsim/models/references/helix.hpp"
 
 namespace quadsim {
 

@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "models/reference.hpp"
+#include "quadsim/models/reference.hpp"
 
 namespace quadsim {
 

@@ -1,6 +1,6 @@
 // hover: a set point, x_d = position (constant), psi_d = yaw + yaw_rate t.
 
-#include "models/references/registry.hpp"
+#include "quadsim/models/references/registry.hpp"
 
 namespace quadsim {
 namespace {

@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "models/references/registry.hpp"
+#include "quadsim/models/references/registry.hpp"
 
 namespace quadsim {
 namespace {

@@ -1,4 +1,4 @@
-#include "models/references/registry.hpp"
+#include "quadsim/models/references/registry.hpp"
 
 namespace quadsim {
 

@@ -2,7 +2,7 @@
 // The built-in references, one file each (docs/extending.md §2): the entries of
 // reference_registry().
 
-#include "models/reference.hpp"
+#include "quadsim/models/reference.hpp"
 
 namespace quadsim {
 

@@ -1,4 +1,4 @@
-#include "models/references/spline_reference.hpp"
+#include "quadsim/models/references/spline_reference.hpp"
 
 #include <stdexcept>
 #include <string>

@@ -6,9 +6,9 @@
 #include <memory>
 #include <string_view>
 
-#include "models/component.hpp"
-#include "models/reference.hpp"
-#include "models/spline.hpp"
+#include "quadsim/models/component.hpp"
+#include "quadsim/models/reference.hpp"
+#include "quadsim/models/spline.hpp"
 
 namespace quadsim {
 

@@ -8,9 +8,9 @@
 
 #include <string>
 
-#include "models/references/registry.hpp"
-#include "models/references/spline_reference.hpp"
-#include "models/spline.hpp"
+#include "quadsim/models/references/registry.hpp"
+#include "quadsim/models/references/spline_reference.hpp"
+#include "quadsim/models/spline.hpp"
 
 namespace quadsim {
 

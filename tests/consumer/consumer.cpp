@@ -8,10 +8,10 @@
 #include <filesystem>
 #include <span>
 
-#include "engine/simulation.hpp"
-#include "config/toml.hpp"
-#include "integrators/registry.hpp"
-#include "io/run_schema.hpp"
+#include <quadsim/engine/simulation.hpp>
+#include <quadsim/config/toml.hpp>
+#include <quadsim/integrators/registry.hpp>
+#include <quadsim/io/run_schema.hpp>
 
 namespace {
 
