@@ -315,6 +315,7 @@ RunResult integrate_scenario(const Scenario& scenario, const ClosedLoop& loop, R
   IntegratorOptions opts = scenario.integrator_options;
   opts.max_steps = step_budget(scenario);
   opts.record_steps = options.record_steps;
+  opts.stop = options.stop;
   if (options.wall_time_budget_s > 0.0)
     opts.deadline = std::chrono::steady_clock::now() +
                     std::chrono::duration_cast<std::chrono::steady_clock::duration>(

@@ -103,6 +103,10 @@ struct RunOptions {
   // When set, every output sample stores its time t here (relaxed), for a progress
   // display running in another thread.
   std::atomic<double>* progress = nullptr;
+  // When set, read (relaxed) before every integrator step: once another thread stores
+  // true, the run ends at the next step with status INTERRUPTED, keeping what it
+  // reached (Ctrl-C in Python's quadsim.simulate). Results depend on it only then.
+  const std::atomic<bool>* stop = nullptr;
 };
 
 // The output grid of docs/model.md §5: t_i = i * output_dt, the last point exactly t_final.

@@ -55,9 +55,9 @@ class LoopRecorder final : public StepObserver {
   std::vector<double> sample_;
 };
 
-// A failure's status as the run reports it: the budget and the deadline against the
-// whole run (the session may have been advancing to a sample), every message with the
-// hooks' context.
+// A failure's status as the run reports it: the budget, the deadline and a stop request
+// against the whole run (the session may have been advancing to a sample), every message
+// with the hooks' context.
 RunStatus run_failure(const Integrator& integrator, const Advance& advance, const IntegratorStats& stats, double t_end,
                       const LoopHooks& hooks) {
   const RunStatus& s = advance.status;
@@ -68,6 +68,8 @@ RunStatus run_failure(const Integrator& integrator, const Advance& advance, cons
           .status();
     case RunStatus::Code::kTimeBudget:
       return time_budget_exceeded(integrator.name(), stats.steps, s.t_reached, t_end, hooks.context()).status();
+    case RunStatus::Code::kInterrupted:
+      return interrupted(integrator.name(), stats.steps, s.t_reached, t_end, hooks.context()).status();
     default:
       return {s.code, s.t_reached, s.message + hooks.context()};
   }

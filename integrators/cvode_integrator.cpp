@@ -410,7 +410,7 @@ Advance::Outcome CvodeSession::do_advance(double t_end) {
   for (;;) {
     long steps_now = 0;
     if (!first_call_) run_.check(CVodeGetNumSteps(mem, &steps_now), "CVodeGetNumSteps");
-    if (limits().max_steps() > 0 || limits().deadline()) {
+    if (limits().any()) {
       double t_reached = t_previous_;
       if (!first_call_) CVodeGetCurrentTime(mem, &t_reached);
       check_limits(before_reset_.steps + steps_now, t_reached, t_end);

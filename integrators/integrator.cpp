@@ -118,7 +118,7 @@ std::unique_ptr<IntegratorSession> Integrator::start(const OdeSystem& system, do
   check_start(who, system, options_, t0, x0);
   const auto begin = std::chrono::steady_clock::now();
   std::unique_ptr<IntegratorSession> session = make_session(system, t0, x0);
-  session->set_limits(StepLimits(options_.max_steps, options_.deadline));
+  session->set_limits(StepLimits(options_.max_steps, options_.deadline, options_.stop));
   session->add_wall_time(std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count());
   return session;
 }
@@ -255,6 +255,15 @@ IntegrationError time_budget_exceeded(std::string_view who, long steps, double t
   message << who << ": TIME_BUDGET: wall-time budget exhausted at t = " << t_reached << " < t_end = " << t_end
           << " after " << steps << " accepted steps" << context;
   return IntegrationError(RunStatus::Code::kTimeBudget, message.str(), t_reached, "TIME_BUDGET");
+}
+
+IntegrationError interrupted(std::string_view who, long steps, double t_reached, double t_end,
+                             std::string_view context) {
+  std::ostringstream message;
+  message.precision(17);
+  message << who << ": INTERRUPTED: stopped on request at t = " << t_reached << " < t_end = " << t_end << " after "
+          << steps << " accepted steps" << context;
+  return IntegrationError(RunStatus::Code::kInterrupted, message.str(), t_reached, "INTERRUPTED");
 }
 
 IntegrationError non_finite(std::string_view who, std::string_view what, double t, double t_reached,

@@ -2,6 +2,7 @@
 // One interface for every time integrator (docs/model.md §8). Integrators know nothing
 // about quadrotors: they integrate any OdeSystem.
 
+#include <atomic>
 #include <chrono>
 #include <cstddef>
 #include <functional>
@@ -49,6 +50,10 @@ struct IntegratorOptions {
   // integration ends with IntegrationError TIME_BUDGET. Unset, no clock is read and the
   // result depends on nothing but the inputs.
   std::optional<std::chrono::steady_clock::time_point> deadline = std::nullopt;
+  // A stop request (not a configuration key: simulate() sets it from RunOptions::stop),
+  // read (relaxed) before every step; once it holds true the integration ends with
+  // IntegrationError INTERRUPTED. Unset, nothing is read.
+  const std::atomic<bool>* stop = nullptr;
 };
 
 // The statistics of every run (docs/model.md §8), under the names of the HDF5 attributes.
@@ -183,6 +188,10 @@ StepBudgetExceeded step_budget_exceeded(std::string_view who, long steps, long b
 //    accepted steps<context>" (code kTimeBudget, flag "TIME_BUDGET").
 IntegrationError time_budget_exceeded(std::string_view who, long steps, double t_reached, double t_end,
                                       std::string_view context = {});
+//   "<who>: INTERRUPTED: stopped on request at t = <t> < t_end = <t_end> after <steps>
+//    accepted steps<context>" (code kInterrupted, flag "INTERRUPTED").
+IntegrationError interrupted(std::string_view who, long steps, double t_reached, double t_end,
+                             std::string_view context = {});
 //   "<who>: NON_FINITE <what> at t = <t><detail>"; t_reached: the last point known finite.
 IntegrationError non_finite(std::string_view who, std::string_view what, double t, double t_reached,
                             std::string_view detail = {});

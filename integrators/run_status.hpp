@@ -22,6 +22,7 @@ struct RunStatus {
     kZeno = 6,            // event mode: events accumulate without progress in time
     kEnvelope = 7,        // the state left the configured envelope (tilt, position error)
     kTimeBudget = 8,      // the run's wall-time budget ran out (RunOptions::wall_time_budget_s)
+    kInterrupted = 9,     // stopped on request (RunOptions::stop: Ctrl-C in Python's quadsim.simulate)
   };
 
   Code code = Code::kOk;
@@ -36,9 +37,9 @@ struct RunStatus {
 };
 
 // Names of the codes, indexed by their value: "ok", "MAX_STEPS", ...
-inline constexpr std::array<std::string_view, 9> kRunStatusNames = {
+inline constexpr std::array<std::string_view, 10> kRunStatusNames = {
     "ok", "MAX_STEPS", "STEP_SIZE_UNDERFLOW", "NON_FINITE", "SOLVER_FAILURE", "EVENT_RATE", "ZENO", "ENVELOPE",
-    "TIME_BUDGET"};
+    "TIME_BUDGET", "INTERRUPTED"};
 
 inline std::string_view status_name(RunStatus::Code code) { return kRunStatusNames[static_cast<std::size_t>(code)]; }
 

@@ -23,6 +23,7 @@ double seconds_since(std::chrono::steady_clock::time_point begin) {
 }  // namespace
 
 void StepLimits::check(std::string_view who, long steps, double t, double t_end) const {
+  if (stop_ != nullptr && stop_->load(std::memory_order_relaxed)) throw interrupted(who, steps, t, t_end);
   if (deadline_ && std::chrono::steady_clock::now() > *deadline_) throw time_budget_exceeded(who, steps, t, t_end);
   if (max_steps_ > 0 && steps >= max_steps_) throw step_budget_exceeded(who, steps, max_steps_, t, t_end);
 }

@@ -5,6 +5,7 @@
 // built again. Every accepted step goes to a StepObserver with its interpolant, so that
 // the caller samples its own output grid. One interface for all four integrators.
 
+#include <atomic>
 #include <chrono>
 #include <concepts>
 #include <algorithm>
@@ -61,22 +62,29 @@ class StepObserver {
 };
 
 // The limits every session checks before each step (odeint's max_step_checker, with a
-// wall-clock deadline): the accepted steps of the whole session, resets included, and the
-// deadline. Unset (the defaults), no limit is checked and no clock is read.
+// wall-clock deadline and a stop request): the accepted steps of the whole session,
+// resets included, the deadline and the stop flag. Unset (the defaults), no limit is
+// checked, no clock and no flag read.
 class StepLimits {
  public:
   StepLimits() = default;
-  StepLimits(long max_steps, std::optional<std::chrono::steady_clock::time_point> deadline)
-      : max_steps_(max_steps), deadline_(deadline) {}
+  StepLimits(long max_steps, std::optional<std::chrono::steady_clock::time_point> deadline,
+             const std::atomic<bool>* stop = nullptr)
+      : max_steps_(max_steps), deadline_(deadline), stop_(stop) {}
   long max_steps() const { return max_steps_; }
   const std::optional<std::chrono::steady_clock::time_point>& deadline() const { return deadline_; }
-  // Throws time_budget_exceeded past the deadline and step_budget_exceeded when `steps`
-  // accepted steps have used up max_steps (messages of integrators/integrator.hpp).
+  const std::atomic<bool>* stop() const { return stop_; }
+  // Whether any limit is set (a backend that must ask for each step to check them).
+  bool any() const { return max_steps_ > 0 || deadline_ || stop_ != nullptr; }
+  // Throws interrupted once the stop flag is true, time_budget_exceeded past the deadline
+  // and step_budget_exceeded when `steps` accepted steps have used up max_steps (messages
+  // of integrators/integrator.hpp).
   void check(std::string_view who, long steps, double t, double t_end) const;
 
  private:
   long max_steps_ = 0;  // 0: no budget
   std::optional<std::chrono::steady_clock::time_point> deadline_;
+  const std::atomic<bool>* stop_ = nullptr;
 };
 
 // What advance_to() ended with.

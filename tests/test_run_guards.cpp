@@ -1,13 +1,17 @@
 // What simulate() guarantees about a run whatever the numbers do: no NaN or infinity in
-// any dataset, a fixed step outside rk4's stability region is flagged, and the step
-// budget grows with the simulated time.
+// any dataset, a fixed step outside rk4's stability region is flagged, the step budget
+// grows with the simulated time, and a stop request ends a run with what it reached.
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <numbers>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "quadsim/engine/scenario_keys.hpp"
@@ -120,6 +124,46 @@ TEST(StepBudget, ALongRunFinishesWithTheDefaults) {
   EXPECT_TRUE(run.status.ok()) << run.status.text();
   EXPECT_GT(run.stats.steps, 1000000);
   EXPECT_EQ(run.t.back(), 2100.0);
+}
+
+// RunOptions::stop: a flag set before the run ends it at its first step (the sample at
+// t = 0 kept); set by another thread once the run has passed t = 2 s (of 200 s, a few
+// tenths of a second of work), it ends the run there with status INTERRUPTED, and the
+// samples it kept are the uninterrupted run's first ones, bit for bit.
+TEST(StopRequest, EndsTheRunWithWhatItReached) {
+  Scenario s;
+  s.t_final = 200.0;
+  s.output_dt = 0.1;
+  std::atomic<bool> stop{true};
+  RunResult run = simulate(s, {.stop = &stop});
+  EXPECT_EQ(run.status.code, RunStatus::Code::kInterrupted) << run.status.text();
+  EXPECT_EQ(status_name(run.status.code), "INTERRUPTED");
+  EXPECT_EQ(run.status.t_reached, 0.0);
+  EXPECT_EQ(run.t, std::vector<double>{0.0});
+
+  const RunResult full = simulate(s);
+  ASSERT_TRUE(full.status.ok());
+  stop = false;
+  std::atomic<double> t_now{0.0};
+  std::atomic<bool> returned{false};
+  std::thread watcher([&] {
+    while (t_now.load() < 2.0 && !returned.load()) std::this_thread::sleep_for(std::chrono::microseconds(100));
+    stop = true;
+  });
+  run = simulate(s, {.progress = &t_now, .stop = &stop});
+  returned = true;
+  watcher.join();
+  EXPECT_EQ(run.status.code, RunStatus::Code::kInterrupted) << run.status.text();
+  EXPECT_NE(run.status.message.find("INTERRUPTED: stopped on request at t = "), std::string::npos) << run.status.message;
+  EXPECT_GE(run.status.t_reached, 2.0);
+  EXPECT_LT(run.status.t_reached, s.t_final);
+  ASSERT_GE(run.t.size(), 21u);
+  ASSERT_LT(run.t.size(), full.t.size());
+  EXPECT_LE(run.t.back(), run.status.t_reached);
+  EXPECT_TRUE(std::equal(run.t.begin(), run.t.end(), full.t.begin()));
+  EXPECT_TRUE(std::equal(run.state.data.begin(), run.state.data.end(), full.state.data.begin()));
+  EXPECT_TRUE(std::equal(run.control.data.begin(), run.control.data.end(), full.control.data.begin()));
+  EXPECT_LT(run.stats.steps, full.stats.steps);
 }
 
 }  // namespace

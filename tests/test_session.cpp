@@ -12,6 +12,7 @@
 //   Ball       h' = v, v' = -g, root h = 0 (falling): h(t) = h0 - g t^2 / 2 until h0 = 0
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <memory>
@@ -228,6 +229,38 @@ TEST_P(EveryIntegratorSession, DeadlineEndsTheAdvance) {
   EXPECT_EQ(late.flag, "TIME_BUDGET");
   EXPECT_GE(late.t, 0.5);
   EXPECT_LT(late.t, 1.0);
+  EXPECT_LE(session->stats().steps, steps_before + 1);  // stopped at the first check
+  session->set_limits({});
+  session->reset(0.0, x0);
+  EXPECT_EQ(session->advance_to(1.0).outcome, Advance::Outcome::kReached);
+}
+
+// A stop request is the session's too: with the flag false the advance is the same as
+// without it; once true, advance_to fails with INTERRUPTED at the next step check and
+// keeps the point it reached, and a reset without it goes on.
+TEST_P(EveryIntegratorSession, StopFlagEndsTheAdvance) {
+  const auto method = integrator();
+  Forced system;
+  const std::vector<double> x0 = {1.0, 0.0};
+  std::atomic<bool> stop{false};
+  auto plain = method->start(system, 0.0, x0);
+  auto session = method->start(system, 0.0, x0);
+  session->set_limits(StepLimits(0, std::nullopt, &stop));
+  ASSERT_EQ(plain->advance_to(0.5).outcome, Advance::Outcome::kReached);
+  ASSERT_EQ(session->advance_to(0.5).outcome, Advance::Outcome::kReached);
+  EXPECT_EQ(session->stats().steps, plain->stats().steps);
+  EXPECT_EQ(std::vector<double>(session->x().begin(), session->x().end()),
+            std::vector<double>(plain->x().begin(), plain->x().end()));
+  const long steps_before = session->stats().steps;
+  stop.store(true);
+  const Advance stopped = session->advance_to(1.0);
+  ASSERT_EQ(stopped.outcome, Advance::Outcome::kFailed);
+  EXPECT_EQ(stopped.status.code, RunStatus::Code::kInterrupted);
+  EXPECT_EQ(stopped.flag, "INTERRUPTED");
+  EXPECT_NE(stopped.status.message.find("INTERRUPTED: stopped on request at t = "), std::string::npos)
+      << stopped.status.message;
+  EXPECT_GE(stopped.t, 0.5);
+  EXPECT_LT(stopped.t, 1.0);
   EXPECT_LE(session->stats().steps, steps_before + 1);  // stopped at the first check
   session->set_limits({});
   session->reset(0.0, x0);
