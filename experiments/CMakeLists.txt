@@ -5,10 +5,24 @@ quadsim_library(cli common/options.cpp common/reporting.cpp common/plotting.cpp 
   common/allocator.cpp)
 target_link_libraries(quadsim_cli PUBLIC quadsim::ensemble quadsim::config quadsim::engine quadsim::io quadsim::analysis CLI11::CLI11
   PRIVATE ${QUADSIM_FMT})
-# Binaries find their plotting scripts next to them when installed (PREFIX/bin ->
-# PREFIX/share/quadsim/scripts), else in the source tree they were built from.
-target_compile_definitions(quadsim_cli PRIVATE QUADSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-                                               QUADSIM_INSTALLED_SCRIPTS="${QUADSIM_SCRIPTS_FROM_BIN}")
+# Binaries find their plot scripts beside them (PREFIX/bin -> PREFIX/share/quadsim/scripts),
+# or in $QUADSIM_SCRIPTS; never in the source tree they were built from, which may have
+# moved or changed since (experiments/common/plotting.hpp). The build tree has the same
+# layout: the scripts are copied to build/share/quadsim/scripts at build time, so that an
+# edited script is used after the next build of any binary.
+target_compile_definitions(quadsim_cli PRIVATE QUADSIM_INSTALLED_SCRIPTS="${QUADSIM_SCRIPTS_FROM_BIN}")
+file(GLOB QUADSIM_PLOT_SCRIPTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scripts/plot_*.py)
+get_filename_component(QUADSIM_BUILD_SCRIPTS_DIR ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/${QUADSIM_SCRIPTS_FROM_BIN} ABSOLUTE)
+set(QUADSIM_BUILD_SCRIPTS)
+foreach(script ${QUADSIM_PLOT_SCRIPTS})
+  get_filename_component(name ${script} NAME)
+  add_custom_command(OUTPUT ${QUADSIM_BUILD_SCRIPTS_DIR}/${name}
+    COMMAND ${CMAKE_COMMAND} -E copy ${script} ${QUADSIM_BUILD_SCRIPTS_DIR}/${name}
+    DEPENDS ${script} COMMENT "Copying ${name} beside the binaries" VERBATIM)
+  list(APPEND QUADSIM_BUILD_SCRIPTS ${QUADSIM_BUILD_SCRIPTS_DIR}/${name})
+endforeach()
+add_custom_target(quadsim_plot_scripts ALL DEPENDS ${QUADSIM_BUILD_SCRIPTS})
+add_dependencies(quadsim_cli quadsim_plot_scripts)
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/common/ DESTINATION ${QUADSIM_INSTALL_INCLUDEDIR}/experiments/common
         FILES_MATCHING PATTERN "*.hpp")
 

@@ -1,5 +1,6 @@
 // simulate: one run of a scenario, written to HDF5 (docs/results_format.md).
 //   simulate [CONFIG.toml] [--set section.key=value]... --out FILE.h5 [--run-name NAME] [--overwrite]
+//            [--plot [--figures DIR]]
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
@@ -7,8 +8,10 @@
 
 #include "quadsim/config/toml.hpp"
 #include "quadsim/experiments/common/options.hpp"
+#include "quadsim/experiments/common/plotting.hpp"
 #include "quadsim/experiments/common/progress.hpp"
 #include "quadsim/experiments/common/reporting.hpp"
+#include "quadsim/io/output_path.hpp"
 #include "quadsim/io/run_schema.hpp"
 
 using namespace quadsim;
@@ -18,7 +21,7 @@ int main(int argc, char** argv) {
   CLI::App app{"quadsim simulate: one closed-loop run of a scenario (default: the paper scenario), written to HDF5"};
   CommonOptions common;
   std::string run_name = "run";
-  bool record_steps = false, list_keys = false;
+  bool record_steps = false, list_keys = false, plot = false;
   OptionTexts texts;
   texts.config = "TOML configuration file (default: the built-in paper scenario)";
   texts.out = "results file to write (HDF5; missing folders are created)";
@@ -27,6 +30,9 @@ int main(int argc, char** argv) {
   app.add_flag("--record-steps", record_steps,
                "also record U and S at every accepted integrator step (HDF5 group steps/)");
   app.add_flag("--list-keys", list_keys, "print every configuration key with its type, default and meaning");
+  app.add_flag("--plot", plot, "draw the run's figures (scripts/plot_run.py) into --figures");
+  app.add_option("--figures", common.figures,
+                 "folder for the figures of --plot (implies --plot; default: <out folder>/figures/<out file's stem>)");
   return run_main(app, argc, argv, "simulate", [&] {
     if (list_keys) {
       for (const auto& k : config::config_keys())
@@ -37,6 +43,13 @@ int main(int argc, char** argv) {
     const config::LoadedConfig cfg = config::load_config(common.config_file(), common.overrides);
     check_output_size(cfg.scenario, record_steps);
     check_output(common.out, common.overwrite, common.config_file());
+    // The other binaries' figures folder, with a folder per results file: plot_run.py's
+    // names (controls.png, ...) are the same for every run.
+    plot = plot || !common.figures.empty();
+    const std::filesystem::path figures =
+        common.figures.empty() ? common.figures_folder() / std::filesystem::path(common.out).stem()
+                               : std::filesystem::path(common.figures);
+    if (plot) check_output_folder(figures);
 
     // The records go to the file as the run makes them (memory independent of the
     // horizon); the run keeps only the metrics window, for the summary and attributes.
@@ -64,7 +77,11 @@ int main(int argc, char** argv) {
       std::cout << ensemble::run_summary(run_name, cfg.scenario, run, &extent);
       std::cout << "  wrote " << common.out << " (/runs/" << run_name << ")" << std::endl;
     }
+    // A failed run is drawn too: its figures show where it went wrong.
+    const bool drawn_or_skipped =
+        !plot || launch_plot("plot_run.py", {common.out, "--run", run_name, "--out", figures.string()},
+                             common.quiet) != PlotOutcome::kFailed;
     report_failure("simulate", run_name, run);
-    return run.status.ok() ? kExitOk : kExitRunFailed;
+    return run.status.ok() && drawn_or_skipped ? kExitOk : kExitRunFailed;
   });
 }

@@ -74,8 +74,9 @@ if(DEFINED Python_EXECUTABLE AND MPI_CXX_FOUND AND MPIEXEC_EXECUTABLE)
                        LABELS slurm)
 endif()
 
-# The plot-script lookup of installed binaries (experiments/common/plotting.hpp).
+# The plot-script lookup of the binaries (experiments/common/plotting.hpp), and simulate --plot.
 target_compile_definitions(test_plotting PRIVATE QUADSIM_INSTALLED_SCRIPTS="${QUADSIM_SCRIPTS_FROM_BIN}")
+add_dependencies(test_plotting simulate)
 
 # The Python module: every tests/python/test_*.py is one CTest test (pytest, the
 # interpreter the module was built for, the module from build/python).

@@ -7,6 +7,7 @@
 
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 
 #include "quadsim/experiments/common/interrupts.hpp"
@@ -17,16 +18,17 @@ namespace quadsim::cli {
 
 namespace {
 
+// What run_program does with the child's stdout and stderr.
+enum class Output { kShown, kErrorsOnly, kNone };
+
 // Runs argv (argv[0] looked up on PATH) and returns its exit status, -1 if it did not run.
-int run_program(const std::vector<std::string>& argv, bool quiet) {
+int run_program(const std::vector<std::string>& argv, Output output) {
   std::fflush(stdout);
   std::fflush(stderr);
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
-  if (quiet) {
-    posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
-    posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
-  }
+  if (output != Output::kShown) posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+  if (output == Output::kNone) posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
   std::vector<char*> args;
   for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
   args.push_back(nullptr);
@@ -49,36 +51,53 @@ int run_program(const std::vector<std::string>& argv, bool quiet) {
 // PATH, whichever imports matplotlib and h5py first; empty if none does.
 std::string plotting_python() {
   for (const char* candidate : {"/usr/bin/python3", "python3"})
-    if (run_program({candidate, "-c", "import matplotlib, h5py"}, true) == 0) return candidate;
+    if (run_program({candidate, "-c", "import matplotlib, h5py"}, Output::kNone) == 0) return candidate;
   return {};
 }
 
 }  // namespace
 
-std::filesystem::path plot_script_path(const std::string& script, const std::filesystem::path& executable) {
+ScriptSearch find_plot_script(const std::string& script, const std::filesystem::path& executable,
+                              const char* scripts_dir) {
   std::error_code ec;
-  const std::filesystem::path installed = executable.parent_path() / QUADSIM_INSTALLED_SCRIPTS / script;
-  if (!executable.empty() && std::filesystem::is_regular_file(installed, ec)) return installed.lexically_normal();
-  return std::filesystem::path(QUADSIM_SOURCE_DIR) / "scripts" / script;
+  if (scripts_dir != nullptr && *scripts_dir != '\0') {
+    const std::filesystem::path path = std::filesystem::path(scripts_dir) / script;
+    if (std::filesystem::is_regular_file(path, ec)) return {path, {}};
+    return {{}, fmt::format("QUADSIM_SCRIPTS={} has no {} (set it to the folder of the plot scripts, e.g. a "
+                            "checkout's scripts/, or unset it to use the scripts installed beside the binary)",
+                            scripts_dir, script)};
+  }
+  if (executable.empty())
+    return {{}, fmt::format("{} not found: the binary's own path is unknown and QUADSIM_SCRIPTS is not set (set it "
+                            "to the folder of the plot scripts, e.g. a checkout's scripts/)",
+                            script)};
+  const std::filesystem::path beside =
+      (executable.parent_path() / QUADSIM_INSTALLED_SCRIPTS / script).lexically_normal();
+  if (std::filesystem::is_regular_file(beside, ec)) return {beside, {}};
+  return {{}, fmt::format("{} not found beside the binary ({}) and QUADSIM_SCRIPTS is not set (set it to the folder "
+                          "of the plot scripts, e.g. a checkout's scripts/)",
+                          script, beside.string())};
 }
 
-PlotOutcome launch_plot(const std::string& script, const std::vector<std::string>& args) {
+PlotOutcome launch_plot(const std::string& script, const std::vector<std::string>& args, bool quiet) {
   std::error_code ec;
   const std::filesystem::path executable = std::filesystem::read_symlink("/proc/self/exe", ec);
-  const std::filesystem::path path = plot_script_path(script, ec ? std::filesystem::path() : executable);
-  if (!std::filesystem::exists(path)) {
-    fmt::print("figures skipped: {} not found\n", path.string());
+  const ScriptSearch found = find_plot_script(script, ec ? std::filesystem::path() : executable,
+                                              std::getenv("QUADSIM_SCRIPTS"));
+  if (found.path.empty()) {
+    if (!quiet) fmt::print("figures skipped: {}\n", found.problem);
     return PlotOutcome::kSkipped;
   }
   static const std::string python = plotting_python();
   if (python.empty()) {
-    fmt::print(
-        "figures skipped: no python3 with matplotlib and h5py (apt-get install python3-matplotlib python3-h5py)\n");
+    if (!quiet)
+      fmt::print(
+          "figures skipped: no python3 with matplotlib and h5py (apt-get install python3-matplotlib python3-h5py)\n");
     return PlotOutcome::kSkipped;
   }
-  std::vector<std::string> argv = {python, path.string()};
+  std::vector<std::string> argv = {python, found.path.string()};
   argv.insert(argv.end(), args.begin(), args.end());
-  if (run_program(argv, false) == 0) return PlotOutcome::kDrawn;
+  if (run_program(argv, quiet ? Output::kErrorsOnly : Output::kShown) == 0) return PlotOutcome::kDrawn;
   std::string command;
   for (const std::string& a : argv) command += (command.empty() ? "" : " ") + a;
   fmt::print(stderr, "plotting failed: {}\n", command);

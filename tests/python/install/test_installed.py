@@ -19,7 +19,8 @@ def site_dir():
 
 
 def clean_env(**extra):
-    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "QUADSIM_BIN_DIR", "QUADSIM_SOURCE_DIR")}
+    dropped = ("PYTHONPATH", "QUADSIM_BIN_DIR", "QUADSIM_SOURCE_DIR", "QUADSIM_SCRIPTS")
+    env = {k: v for k, v in os.environ.items() if k not in dropped}
     env.update(extra)
     return env
 
