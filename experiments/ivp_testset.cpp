@@ -220,7 +220,7 @@ std::string selection_text(const std::vector<const TestProblem*>& problems,
 // ---- plots ----------------------------------------------------------------------
 
 void draw_plots(const fs::path& h5_file, const fs::path& plot_dir) {
-  if (quadsim::cli::launch_plot("plot_ivp_testset.py", {h5_file.string(), "--out-dir", plot_dir.string()}) ==
+  if (quadsim::cli::launch_plot("plot_ivp_testset.py", {h5_file.string(), "--out", plot_dir.string()}) ==
       quadsim::cli::PlotOutcome::kDrawn)
     fmt::print("plots: {}\n", plot_dir.string());
 }

@@ -8,13 +8,17 @@ A grid file (docs/results_format.md §5: /summary, /references, /zoom) gives
     chattering_heatmap      total variation of U2 per second on the accepted steps, per cell
     chattering_grid_share   the share of that variation the 0.01 s output grid shows
     error_heatmap           max abs(x - x_ref) in angles and positions against the reference
-    chattering_zoom         U1 and U2 on the accepted steps of the zoom window, for cells
-                            that show integrator-made (sign in the RHS, fixed step) against
-                            controller-made (sampled) chattering and the exact solution
+    chattering_zoom         U1 and U2 on the accepted steps of the zoom window (/zoom), a
+                            marker on every step, one row of panels per cell on its own
+                            scale, for cells that show integrator-made (sign in the RHS,
+                            fixed step) against controller-made (sampled) chattering and
+                            the exact solution, with each cell's TV of U2 on steps and grid
 An --accuracy-orders file (/accuracy_orders) gives
     accuracy_orders         max abs S and S_dot against the sampling period, log-log, with
                             the fitted slopes and Levant's
 Every number drawn is in the file. FIGDIR/index.txt lists the figures with a caption.
+Bad input (a missing file, one that is not HDF5 or not chattering_study's) is one line on
+stderr and exit code 2.
 """
 import argparse
 import os
@@ -38,15 +42,18 @@ def strings(ds):
 
 
 def fail(message):
-    print(f"plot_chattering_study: {message}", file=sys.stderr)
-    sys.exit(1)
+    print(f"plot_chattering_study.py: {message}", file=sys.stderr)
+    sys.exit(2)
 
 
 class Figures:
     def __init__(self, out, fmt, dpi, meta):
         self.out, self.fmt, self.dpi, self.meta = out, fmt, dpi, meta
         self.index = []
-        os.makedirs(out, exist_ok=True)
+        try:
+            os.makedirs(out, exist_ok=True)
+        except OSError as exc:
+            fail(f"{out}: cannot make the figures folder ({exc.strerror or exc})")
 
     def save(self, fig, name, caption):
         fig.text(0.99, 0.005, f"quadsim {self.meta['engine_version']} {self.meta['git_commit']}",
@@ -121,7 +128,9 @@ ZOOM_CELLS = (  # (law, treatment, integrator, label)
 )
 
 
-def zoom_figure(figs, f):
+def zoom_cells(f):
+    """[(path, label)] of the zoom cells to draw: those of ZOOM_CELLS the file has with
+    rows, else the first four cells with rows."""
     available = []
     for law, tr, integ, label in ZOOM_CELLS:
         path = f"zoom/{law}/{tr}/{integ}"
@@ -135,25 +144,52 @@ def zoom_figure(figs, f):
                     path = f"zoom/{law}/{tr}/{integ}"
                     if f[path]["t"].shape[0] > 1 and len(available) < 4:
                         available.append((path, f"{law} / {tr} / {integ}"))
+    return available
+
+
+def zoom_figure(figs, f):
+    """U1 and U2 of each zoom cell on its accepted steps (/zoom: the steps' rows, not the
+    output grid), one row of panels per cell on its own scale, a marker on every step:
+    the integrator-made chattering of a sign in the RHS is a few hundredths of a newton,
+    the controller-made one of a sampled sign tenths, so a shared axis would flatten the
+    former into a smooth line."""
+    available = zoom_cells(f)
     if not available:
-        return
+        return None
     window = f.attrs.get("study.zoom_window", None)
-    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    tv = {}
+    if "summary" in f:
+        s = f["summary"]
+        for cell, steps, grid, w in zip(strings(s["cell"]), s["tv_U_steps"][()][:, 1], s["tv_U_grid"][()][:, 1],
+                                        s["window"][()]):
+            tv[cell] = (steps, grid, w)
+    fig, axes = plt.subplots(len(available), 2, figsize=(12, 1.9 * len(available) + 1.3), sharex=True, squeeze=False)
     for k, (path, label) in enumerate(available):
         g = f[path]
-        t = g["t"][()]
-        u = g["control"][()]
-        for ax, col in zip(axes, (0, 1)):
-            ax.plot(t, u[:, col], lw=0.8, color=f"C{k}", label=label, drawstyle="steps-post" if "sampled" in path else "default")
-    axes[0].set_ylabel("U1 [N]")
-    axes[1].set_ylabel("U2 [N]")
-    axes[1].set_xlabel("t [s]")
-    fig.legend(*axes[0].get_legend_handles_labels(), loc="lower center", ncol=2, fontsize=7,
-               bbox_to_anchor=(0.5, -0.08))
-    if window is not None:
-        axes[0].set_title(f"Controls on the accepted steps, {window[0]:g}-{window[1]:g} s", fontsize=10)
+        t, u = g["t"][()], g["control"][()]
+        for ax, col in zip(axes[k], (0, 1)):
+            ax.plot(t, u[:, col], "-", lw=0.6, marker=".", ms=3.5, color=f"C{k}")
+            ax.grid(True, alpha=0.4)
+            ax.tick_params(labelsize=8)
+            ax.set_ylabel(("U1 [N]", "U2 [N]")[col], fontsize=8)
+        axes[k][0].set_title(f"{label}: {len(t)} accepted steps", fontsize=9, loc="left")
+        cell = path[len("zoom/"):]
+        if cell in tv and np.isfinite(tv[cell][0]):
+            steps, grid, w = tv[cell]
+            axes[k][1].set_title(f"TV of U2 per second on [{w[0]:g}, {w[1]:g}] s: {steps:.3g} N/s on the steps, "
+                                 f"{grid:.3g} N/s on the 0.01 s grid", fontsize=9, loc="left")
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+        if window is not None:
+            ax.set_xlim(float(window[0]), float(window[1]))
+    span = f", {window[0]:g}-{window[1]:g} s" if window is not None else ""
+    fig.suptitle(f"U1 and U2 on the accepted steps{span}: a marker on every step, each panel on its own scale",
+                 fontsize=11)
+    fig.tight_layout()
     figs.save(fig, "chattering_zoom",
-              "U1 and U2 on every accepted step of the zoom window: integrator-made against controller-made chattering")
+              "U1 and U2 on every accepted step of the zoom window (a marker each, one row per cell on its own "
+              "scale): integrator-made against controller-made chattering")
+    return fig
 
 
 def accuracy_figure(figs, f):
@@ -188,11 +224,21 @@ def main():
     p.add_argument("--format", default="png")
     p.add_argument("--dpi", type=int, default=120)
     args = p.parse_args()
+    if not os.path.exists(args.results):
+        fail(f"{args.results}: no such file")
     if not os.path.isfile(args.results):
-        fail(f"results file not found: {args.results}")
-    with h5py.File(args.results, "r") as f:
+        fail(f"{args.results}: not a file")
+    if not h5py.is_hdf5(args.results):
+        fail(f"{args.results}: not an HDF5 file")
+    try:
+        f = h5py.File(args.results, "r")
+    except OSError as exc:
+        fail(f"{args.results}: cannot be read as HDF5 ({exc})")
+    with f:
         if text(f.attrs.get("program", "")) != "chattering_study":
-            fail(f"{args.results} was not written by chattering_study")
+            fail(f"{args.results}: not written by chattering_study (program: {text(f.attrs.get('program', 'none'))})")
+        if "summary" not in f and "accuracy_orders" not in f:
+            fail(f"{args.results}: no /summary or /accuracy_orders group")
         meta = {k: text(f.attrs.get(k, "?")) for k in ("engine_version", "git_commit")}
         figs = Figures(args.out, args.format, args.dpi, meta)
         if "summary" in f:

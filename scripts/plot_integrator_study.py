@@ -31,7 +31,7 @@ plt.rcParams.update({"font.size": 11, "axes.titlesize": 12, "legend.fontsize": 9
 
 
 def fail(message):
-    print(f"plot_integrator_study: {message}", file=sys.stderr)
+    print(f"plot_integrator_study.py: {message}", file=sys.stderr)
     sys.exit(2)
 
 
@@ -41,9 +41,17 @@ def text(value):
 
 def load(path):
     """{integrator: [run dict sorted loosest first]}, the reference run dict, file attrs."""
+    if not os.path.exists(path):
+        fail(f"{path}: no such file")
     if not os.path.isfile(path):
-        fail(f"results file not found: {path}")
-    with h5py.File(path, "r") as f:
+        fail(f"{path}: not a file")
+    if not h5py.is_hdf5(path):
+        fail(f"{path}: not an HDF5 file")
+    try:
+        f = h5py.File(path, "r")
+    except OSError as exc:
+        fail(f"{path}: cannot be read as HDF5 ({exc})")
+    with f:
         if "runs" not in f or "reference" not in f["runs"]:
             fail(f"{path}: no /runs/reference (not an integrator_study file)")
         file_attrs = {k: f.attrs[k] for k in f.attrs}

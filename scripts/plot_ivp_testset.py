@@ -6,7 +6,11 @@ definition) against wall time and against RHS evaluations, one line per integrat
 (points ordered by tolerance or step; runs that did not finish are left out and named
 in the legend).
 
-    /usr/bin/python3 scripts/plot_ivp_testset.py [results/ivp_testset.h5] [--out-dir DIR]
+    /usr/bin/python3 scripts/plot_ivp_testset.py [results/ivp_testset.h5] --out DIR
+
+DIR defaults to results/ivp_testset; --out-dir is an older name of --out. Bad input (a
+missing file, one that is not HDF5 or has no /problems group) is one line on stderr and
+exit code 2.
 """
 
 import argparse
@@ -82,15 +86,33 @@ def plot_problem(name, group, out_dir):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("file", nargs="?", default="results/ivp_testset.h5")
-    parser.add_argument("--out-dir", default="results/ivp_testset")
+    parser.add_argument("--out", "--out-dir", dest="out", default="results/ivp_testset",
+                        help="folder for the PNG files (created; default results/ivp_testset)")
     args = parser.parse_args()
-    os.makedirs(args.out_dir, exist_ok=True)
-    with h5py.File(args.file, "r") as f:
+
+    def fail(message):
+        print(f"plot_ivp_testset.py: {message}", file=sys.stderr)
+        return 2
+
+    if not os.path.exists(args.file):
+        return fail(f"{args.file}: no such file")
+    if not os.path.isfile(args.file):
+        return fail(f"{args.file}: not a file")
+    if not h5py.is_hdf5(args.file):
+        return fail(f"{args.file}: not an HDF5 file")
+    try:
+        f = h5py.File(args.file, "r")
+    except OSError as exc:
+        return fail(f"{args.file}: cannot be read as HDF5 ({exc})")
+    with f:
         if "problems" not in f:
-            print(f"plot_ivp_testset: {args.file} has no /problems group", file=sys.stderr)
-            return 2
+            return fail(f"{args.file}: no /problems group (a results file of ivp_testset is expected)")
+        try:
+            os.makedirs(args.out, exist_ok=True)
+        except OSError as exc:
+            return fail(f"{args.out}: cannot make the figures folder ({exc.strerror or exc})")
         for name, group in f["problems"].items():
-            print(plot_problem(name, group, args.out_dir))
+            print(plot_problem(name, group, args.out))
     return 0
 
 

@@ -5,10 +5,23 @@ Usage:
     /usr/bin/python3 scripts/plot_paper.py RESULTS.h5 --out FIGDIR [--format png] [--dpi 120]
 
 RESULTS.h5 is the file written by `build/bin/paper_reproduction` (docs/results_format.md §2): one group
-per run under /runs/<name>. The figures follow section IV of the source paper (Fig. 1-7)
-and add diagnostic plots (surfaces, controls, tracking errors, switching events).
+per run under /runs/<name>, at least nominal, adaptive, adaptive_offset and adaptive_integral
+(scripts/plot_run.py draws the figures of any one run). The figures follow section IV of
+the source paper (Fig. 1-7), each file named after the law it shows:
+
+    fig1_adaptive_gain                       q_phi of the adaptive laws (Fig. 1)
+    fig2_trajectory_3d_nominal               3-D tracking, nominal (Fig. 2)
+    fig3_trajectory_3d_adaptive_integral     3-D tracking, adaptive_integral (Fig. 3)
+    fig3b_trajectory_3d_<law>                the same for adaptive and adaptive_offset
+    fig4_x_nominal, fig5_y_nominal           x, y and their errors, nominal (Fig. 4-7)
+    fig6_x_adaptive_integral, fig7_y_adaptive_integral
+
+and diagnostic plots: surfaces and controls (one row of panels per run, each panel on its
+own scale), controls_zoom (the controls on [10, 11] s, a marker at every accepted step of
+the runs' steps/ groups), tracking_errors, events (the event-mode run, when present).
 Labels come from the `columns` / `units` attributes of the datasets. Besides the figures,
-FIGDIR/index.txt lists every figure with a one-line caption.
+FIGDIR/index.txt lists every figure with a one-line caption. Bad input (a missing file,
+one that is not HDF5, no /runs, a missing run) is one line on stderr and exit code 2.
 """
 import argparse
 import os
@@ -54,15 +67,19 @@ class Signal:
 
 def load(path):
     """Read every run of the file into {name: {dataset: Signal, 'attrs': dict}}."""
+    if not os.path.exists(path):
+        fail(f"{path}: no such file")
     if not os.path.isfile(path):
-        fail(f"results file not found: {path}")
+        fail(f"{path}: not a file")
+    if not h5py.is_hdf5(path):
+        fail(f"{path}: not an HDF5 file")
     try:
         f = h5py.File(path, "r")
     except OSError as exc:
-        fail(f"cannot read {path} as HDF5: {exc}")
+        fail(f"{path}: cannot be read as HDF5 ({exc})")
     with f:
         if "runs" not in f:
-            fail(f"{path} has no /runs group")
+            fail(f"{path}: no /runs group (a paper_reproduction results file is expected)")
         meta = {k: text(f.attrs.get(k, "?")) for k in ("engine_version", "git_commit", "created_utc")}
         names = sorted(f["runs"], key=lambda n: (RUN_ORDER + (n,)).index(n))
         runs = {}
@@ -75,12 +92,16 @@ def load(path):
                         run[f"{key}/{sub}"] = Signal(ds)
                 else:
                     run[key] = Signal(obj)
+            lacking = [k for k in ("t", "state", "reference", "control", "surface", "gain") if k not in run]
+            if lacking:
+                fail(f"{path}: run '{name}' has no dataset {', '.join(lacking)}")
             run["attrs"] = dict(grp.attrs)
             run["color"] = f"C{i}"  # one colour per run in every multi-run figure
             runs[name] = run
     missing = [r for r in REQUIRED_RUNS if r not in runs]
     if missing:
-        fail(f"{path} lacks run(s) {', '.join(missing)} (has: {', '.join(runs) or 'none'})")
+        fail(f"{path}: lacks the run(s) {', '.join(missing)} (runs: {', '.join(runs) or 'none'}); the paper's figures "
+             f"need the runs of paper_reproduction, scripts/plot_run.py draws any one run")
     for name, run in runs.items():
         status = text(run["attrs"].get("status", "?"))
         if status != "ok":
@@ -89,7 +110,7 @@ def load(path):
 
 
 def fail(message):
-    print(f"plot_paper.py: error: {message}", file=sys.stderr)
+    print(f"plot_paper.py: {message}", file=sys.stderr)
     sys.exit(2)
 
 
@@ -108,7 +129,10 @@ class Figures:
         self.footer = (f"quadsim {meta['engine_version']}, commit {meta['git_commit']}, "
                        f"created {meta['created_utc']}, file {os.path.basename(source)}")
         self.index = []
-        os.makedirs(out, exist_ok=True)
+        try:
+            os.makedirs(out, exist_ok=True)
+        except OSError as exc:
+            fail(f"{out}: cannot make the figures folder ({exc.strerror or exc})")
 
     def save(self, fig, stem, caption, bottom=0.025):
         """Write fig; `bottom` is the figure fraction kept free for the footer and legends."""
@@ -193,30 +217,38 @@ def fig_output(figs, run, name, axis, stem, title):
               f"and the tracking error e_{axis}")
 
 
-def fig_grid(figs, runs, key, shape, stem, title, caption, window=None, steps=False):
-    """Every column of one dataset, one subplot each, one line per run. steps: drawn from
-    the accepted-step recording (steps/<key>) where the run has one, else the output grid."""
-    rows, cols = shape
-    fig, axes = plt.subplots(rows, cols, sharex=True, figsize=(11, 3 * rows))
-    for name, run in runs.items():
+def fig_per_run(figs, runs, key, stem, title, caption, window=None, steps=False):
+    """Every column of one dataset (columns of panels) for every run (rows of panels),
+    each panel on its own scale: the runs' amplitudes differ by an order of magnitude.
+    steps: drawn from the accepted-step recording (steps/<key>), a marker on every
+    accepted step, where the run has one; else from the output grid, and the panel says so."""
+    first = next(iter(runs.values()))
+    names = first[key].names
+    fig, axes = plt.subplots(len(runs), len(names), sharex=True, squeeze=False,
+                             figsize=(3.1 * len(names) + 1.2, 1.9 * len(runs) + 1.2))
+    for r, (name, run) in enumerate(runs.items()):
         on_steps = steps and f"steps/{key}" in run
         t = run["steps/t"].data if on_steps else run["t"].data
         sig = run[f"steps/{key}"] if on_steps else run[key]
         mask = np.ones_like(t, bool) if window is None else (t >= window[0]) & (t <= window[1])
-        for i, ax in enumerate(axes.flat):
-            ax.plot(t[mask], sig.data[mask, i], lw=0.9, color=run["color"],
-                    label=legend_label(name, run))
-    first = next(iter(runs.values()))
-    for i, ax in enumerate(axes.flat):
-        ax.set_ylabel(first[key].label(i))
-        ax.set_title(first[key].names[i])
-        ax.grid(True)
+        for i, ax in enumerate(axes[r]):
+            style = {"marker": ".", "ms": 3, "lw": 0.6} if on_steps else {"lw": 0.9}
+            ax.plot(t[mask], sig.data[mask, i], color=run["color"], **style)
+            if steps:
+                where = f"{int(mask.sum())} accepted steps" if on_steps else "output grid: no steps/ recorded"
+                ax.text(0.01, 0.97, where, transform=ax.transAxes, ha="left", va="top", fontsize=7, color="0.3",
+                        bbox={"fc": "white", "alpha": 0.8, "lw": 0, "pad": 1})
+            ax.grid(True, alpha=0.5)
+            ax.tick_params(labelsize=8)
+            if window is not None:
+                ax.set_xlim(*window)
+        axes[r][0].set_ylabel(legend_label(name, run).replace(" (", "\n("), fontsize=8)
+    for i, ax in enumerate(axes[0]):
+        ax.set_title(first[key].label(i), fontsize=10)
     for ax in axes[-1]:
         ax.set_xlabel(first["t"].label(0))
     fig.suptitle(title)
-    fig.legend(*axes.flat[0].get_legend_handles_labels(), loc="lower center",
-               ncol=min(len(runs), 3), fontsize=9, bbox_to_anchor=(0.5, 0.02))
-    figs.save(fig, stem, caption, bottom=0.1)
+    figs.save(fig, stem, caption)
 
 
 def fig_errors(figs, runs):
@@ -299,11 +331,12 @@ def main():
     fig_trajectory(figs, runs["nominal"], "nominal", "fig2_trajectory_3d_nominal",
                    "3-D tracking, nominal sliding-mode backstepping - paper Fig. 2",
                    "reference helix vs actual trajectory, nominal controller (paper Fig. 2)")
-    # Fig. 3 (the standard law) first, then fig3b for every other adaptive run.
+    # Fig. 3 (the standard law) first, then fig3b for every other adaptive run; every file
+    # name ends in the law it shows.
     for name in sorted(ADAPTIVE_RUNS, key=lambda n: n != MAIN_ADAPTIVE):
         main_law = name == MAIN_ADAPTIVE
         fig_trajectory(figs, runs[name], name,
-                       "fig3_trajectory_3d_adaptive" if main_law else f"fig3b_trajectory_3d_{name}",
+                       f"fig3_trajectory_3d_{name}" if main_law else f"fig3b_trajectory_3d_{name}",
                        f"3-D tracking, adaptive law '{law(runs[name])}'"
                        + (" - paper Fig. 3" if main_law else ""),
                        f"reference helix vs actual trajectory, adaptive law {law(runs[name])}"
@@ -314,16 +347,18 @@ def main():
         fig_output(figs, runs["nominal"], "nominal", axis, f"fig{num}_{axis}_nominal",
                    f"{axis} output without the adaptive law (nominal)")
     for num, axis in ((6, "x"), (7, "y")):
-        fig_output(figs, runs[MAIN_ADAPTIVE], MAIN_ADAPTIVE, axis, f"fig{num}_{axis}_adaptive",
+        fig_output(figs, runs[MAIN_ADAPTIVE], MAIN_ADAPTIVE, axis, f"fig{num}_{axis}_{MAIN_ADAPTIVE}",
                    f"{axis} output with the adaptive law ({law(runs[MAIN_ADAPTIVE])})")
-    fig_grid(figs, runs, "surface", (3, 2), "surfaces", "Sliding surfaces S_j",
-             "the six sliding surfaces S_j of every run")
-    fig_grid(figs, runs, "control", (2, 2), "controls", "Control inputs U1..U4",
-             "control inputs U1..U4 of every run")
-    fig_grid(figs, runs, "control", (2, 2), "controls_zoom",
-             f"Control inputs U1..U4 on [{ZOOM[0]:g}, {ZOOM[1]:g}] s, every accepted step (chattering)",
-             f"control inputs on [{ZOOM[0]:g}, {ZOOM[1]:g}] s on every accepted step (the 0.01 s grid would "
-             "hide the chattering)", window=ZOOM, steps=True)
+    fig_per_run(figs, runs, "surface", "surfaces", "Sliding surfaces S_j, one row per run (each panel on its own scale)",
+                "the six sliding surfaces S_j, one row of panels per run, each on its own scale")
+    fig_per_run(figs, runs, "control", "controls", "Control inputs U1..U4, one row per run (each panel on its own scale)",
+                "control inputs U1..U4, one row of panels per run, each on its own scale")
+    every = all("steps/control" in run for run in runs.values())
+    on = "a marker at every accepted step" if every else "accepted steps where recorded (else the output grid)"
+    fig_per_run(figs, runs, "control", "controls_zoom",
+                f"Control inputs U1..U4 on [{ZOOM[0]:g}, {ZOOM[1]:g}] s, {on} (chattering)",
+                f"control inputs on [{ZOOM[0]:g}, {ZOOM[1]:g}] s, one row per run, {on} (the 0.01 s grid "
+                "would hide the chattering)", window=ZOOM, steps=True)
     fig_errors(figs, runs)
     if EVENT_RUN in runs and "events" in runs[EVENT_RUN]:
         fig_events(figs, runs[EVENT_RUN])

@@ -7,8 +7,9 @@ Reads the summary table of a sweep with a `variant` axis (the controllers) and a
   robustness_tracking.png   RMS position error on the metrics window against the
                             disturbance amplitude, per controller: median and 10-90 % band
                             (a run that left the envelope counts as an infinite error)
-  robustness_failures.png   the failure map: every run at its amplitude and disturbance
-                            frequency, marked where it left the envelope
+  robustness_failures.png   the failure map: one panel per controller, every run at its
+                            amplitude and disturbance frequency, marked where it left the
+                            envelope (ENVELOPE) or failed otherwise
   robustness_cost.png       cost per run: RHS evaluations against amplitude, wall time
                             per controller
 
@@ -17,9 +18,14 @@ limit: the largest amplitude up to which the median error stays within twice the
 straight line through its values at A = 0 and A = q0/2 (small disturbances are
 attenuated in proportion; beyond the limit the error grows faster).
 
-Usage: plot_robustness.py RESULTS.h5 [--out DIR]
+Usage: plot_robustness.py RESULTS.h5 --out DIR   (default DIR: results/figures)
+
+Bad input (a missing file, one that is not HDF5, no /sweep table or a column missing) is
+one line on stderr and exit code 2.
 """
 import argparse
+import math
+import os
 import pathlib
 import sys
 
@@ -30,12 +36,39 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+plt.rcParams.update({"font.size": 11, "axes.titlesize": 12})
+
 ENVELOPE = 7
 REJECTION_FACTOR = 2.0
+SCRIPT = "plot_robustness.py"
+
+
+def fail(message):
+    print(f"{SCRIPT}: {message}", file=sys.stderr)
+    sys.exit(2)
+
+
+def open_sweep(path):
+    """The file, opened for SWMR reading (a partial file of a running or killed sweep
+    too), or one line and exit code 2."""
+    if not os.path.exists(path):
+        fail(f"{path}: no such file")
+    if not os.path.isfile(path):
+        fail(f"{path}: not a file")
+    if not h5py.is_hdf5(path):
+        fail(f"{path}: not an HDF5 file")
+    try:
+        f = h5py.File(path, "r", swmr=True)
+    except OSError as exc:
+        fail(f"{path}: cannot be read as HDF5 ({exc})")
+    if "sweep" not in f or "columns" not in f["sweep"].attrs:
+        f.close()
+        fail(f"{path}: no /sweep table (a results file of the sweep binary is expected)")
+    return f
 
 
 def load(path):
-    with h5py.File(path, "r", swmr=True) as f:
+    with open_sweep(path) as f:
         s = f["sweep"]
         n = len(s["index"])  # complete rows (a partial file may have longer columns)
         cols = {}
@@ -45,8 +78,9 @@ def load(path):
                 cols[name] = d.asstr()[:n]
             else:
                 cols[name] = d[:n]
-        axes = f.attrs["sweep.axes"]
-        q0 = float(f.attrs["configuration"].split("q0 = ")[1].split()[0]) if "q0 = " in f.attrs["configuration"] else 2.0
+        axes = f.attrs.get("sweep.axes", "")
+        configuration = f.attrs.get("configuration", "")
+        q0 = float(configuration.split("q0 = ")[1].split()[0]) if "q0 = " in configuration else 2.0
     return cols, axes, q0
 
 
@@ -95,17 +129,67 @@ def rejection_limit(rows, q0):
     return limit, slope
 
 
+def failure_map(cols, laws, q0):
+    """The failure map: one panel per controller, three to a row, each with its legend;
+    every run at its amplitude and disturbance frequency (or sample), marked where it
+    left the envelope or failed otherwise."""
+    freq = cols.get("scenario.disturbance_frequency")
+    ncols = min(3, len(laws))
+    nrows = math.ceil(len(laws) / ncols)
+    fig, axs = plt.subplots(nrows, ncols, figsize=(5.0 * ncols, 4.2 * nrows + 0.6), sharex=True, sharey=True,
+                            squeeze=False)
+    rng = np.random.default_rng(0)  # horizontal jitter only, for legibility
+    for ax, law in zip(axs.flat, laws):
+        m = cols["variant"] == law
+        a = cols["scenario.disturbance_amplitude"][m] / q0
+        jitter = rng.uniform(-0.04, 0.04, size=a.size)
+        y = freq[m] if freq is not None else cols["sample"][m]
+        code = cols["status_code"][m]
+        envelope, other = code == ENVELOPE, (code != 0) & (code != ENVELOPE)
+        inside = code == 0
+        ax.scatter((a + jitter)[inside], y[inside], s=9, color="0.6", label=f"ok ({int(inside.sum())})")
+        ax.scatter((a + jitter)[envelope], y[envelope], s=30, marker="x", color="tab:red",
+                   label=f"left the envelope ({int(envelope.sum())})")
+        if other.any():
+            ax.scatter((a + jitter)[other], y[other], s=30, marker="+", color="tab:purple",
+                       label=f"failed otherwise ({int(other.sum())})")
+        ax.set_title(f"{law}: {int(envelope.sum() + other.sum())} of {int(m.sum())} lost")
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper left", fontsize=9, framealpha=0.9, ncol=3 if other.any() else 2)
+    for ax in axs.flat[len(laws):]:
+        ax.set_visible(False)
+    # Head room for the legends above the highest points (the axes are shared).
+    low, high = axs.flat[0].get_ylim()
+    axs.flat[0].set_ylim(low, high + 0.18 * (high - low))
+    for ax in axs[-1]:
+        ax.set_xlabel("disturbance amplitude / q0")
+    for row in axs:
+        row[0].set_ylabel("disturbance frequency (rad/s)" if freq is not None else "sample")
+    # The last row's x labels where a hidden panel leaves its neighbour above without one.
+    for ax in axs.flat[len(laws) - ncols:len(laws)] if nrows > 1 else []:
+        ax.xaxis.set_tick_params(labelbottom=True)
+        ax.set_xlabel("disturbance amplitude / q0")
+    fig.suptitle("Failure map: every run at its disturbance amplitude and frequency, per controller")
+    fig.tight_layout()
+    return fig
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("results")
     ap.add_argument("--out", default="results/figures")
     args = ap.parse_args()
     out = pathlib.Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     cols, _, q0 = load(args.results)
-    for needed in ("variant", "scenario.disturbance_amplitude", "rms_position_error", "status_code"):
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        fail(f"{out}: cannot make the figures folder ({exc.strerror or exc})")
+    for needed in ("variant", "scenario.disturbance_amplitude", "rms_position_error", "status_code", "rhs_evals",
+                   "wall_time_s", "sample"):
         if needed not in cols:
-            sys.exit(f"plot_robustness: {args.results} has no column {needed}")
+            fail(f"{args.results}: the sweep table has no column {needed} (a sweep with a variant axis and a "
+                 "scenario.disturbance_amplitude grid axis is expected, as experiments/configs/robustness.toml)")
     laws, amps, table = summarize(cols, q0)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     styles = [("o", "-"), ("s", "--"), ("^", "-"), ("D", "--"), ("x", ":"), ("v", "-.")]  # laws can coincide
@@ -131,24 +215,7 @@ def main():
     fig.savefig(out / "robustness_tracking.png", dpi=120)
     plt.close(fig)
 
-    # Failure map.
-    freq = cols.get("scenario.disturbance_frequency")
-    fig, axs = plt.subplots(1, len(laws), figsize=(3.2 * len(laws), 3.6), sharey=True)
-    axs = np.atleast_1d(axs)
-    rng = np.random.default_rng(0)  # horizontal jitter only, for legibility
-    for ax, law in zip(axs, laws):
-        m = cols["variant"] == law
-        a = cols["scenario.disturbance_amplitude"][m] / q0
-        jitter = rng.uniform(-0.04, 0.04, size=a.size)
-        y = freq[m] if freq is not None else cols["sample"][m]
-        lost = cols["status_code"][m] != 0
-        ax.scatter((a + jitter)[~lost], y[~lost], s=4, color="0.6", label="inside")
-        ax.scatter((a + jitter)[lost], y[lost], s=14, marker="x", color="tab:red", label="left the envelope")
-        ax.set_title(f"{law}: {int(lost.sum())} lost")
-        ax.set_xlabel("amplitude / q0")
-    axs[0].set_ylabel("disturbance frequency (rad/s)" if freq is not None else "sample")
-    axs[-1].legend(loc="upper left", fontsize=7)
-    fig.tight_layout()
+    fig = failure_map(cols, laws, q0)
     fig.savefig(out / "robustness_failures.png", dpi=120)
     plt.close(fig)
 
