@@ -310,5 +310,24 @@ TEST_F(Writers, BadCountsAndNamesAreOneShortLine) {
   EXPECT_FALSE(fs::exists(dir_ / "x.h5"));
 }
 
+// Every program with --set (experiments/common/options.hpp) says how to write a KEY=VALUE
+// the shell split, before anything else: CLI11 alone took "rk45" for the configuration
+// file ("File does not exist: rk45") or, after sweep's specification, for a stray argument.
+TEST_F(Writers, ASplitSetSaysHowToWriteItInEveryProgram) {
+  const std::string out = " --out " + (dir_ / "x.h5").string();
+  const std::string expected =
+      "--set takes KEY=VALUE as one argument: write --set integrator.name=rk45, not --set integrator.name rk45";
+  for (const std::string program : {"simulate", "paper_reproduction", "integrator_study", "chattering_study", "sweep"}) {
+    for (const std::string& args : {"--set integrator.name rk45" + out, "/dev/null --set integrator.name rk45" + out}) {
+      if (program != "sweep" && args.starts_with("/dev/null")) continue;  // sweep's specification first
+      SCOPED_TRACE(program + " " + args);
+      const ProgramOutput o = run_binary(program, args);
+      EXPECT_EQ(o.exit_code, 2) << o.text;
+      EXPECT_EQ(o.text, program + ": " + expected + "\n");
+    }
+  }
+  EXPECT_TRUE(fs::is_empty(dir_));
+}
+
 }  // namespace
 }  // namespace quadsim::testing

@@ -54,6 +54,12 @@ struct OptionTexts {
 // value it has as the default.
 void add_common_options(CLI::App& app, CommonOptions& options, unsigned which, const OptionTexts& texts = {});
 
+// A --set whose KEY=VALUE was split into several arguments (--set integrator.name rk45,
+// --set integrator.rtol = 1e-7) or lacks its '=': the message saying how to write it
+// (CLI11 alone would take the value for the configuration file or a stray argument).
+// Empty when every --set is one KEY=VALUE argument.
+std::optional<std::string> set_argument_error(int argc, const char* const* argv);
+
 // The check of a count or budget that must be > 0, with a message of one short line
 // ("expected a number > 0, got 0"): CLI::PositiveNumber's names its range, whose upper
 // end is the largest double written out in 309 digits.

@@ -16,6 +16,7 @@
 
 #include "quadsim/experiments/common/allocator.hpp"
 #include "quadsim/experiments/common/interrupts.hpp"
+#include "quadsim/experiments/common/options.hpp"
 #include "quadsim/io/output_path.hpp"
 #include "quadsim/io/provenance.hpp"
 
@@ -25,6 +26,11 @@ int run_main(CLI::App& app, int argc, char** argv, const char* program, const st
   keep_freed_memory();
   prefault_heap(kPrefaultBytes);
   install_interrupt_handlers(program);
+  if (app.get_option_no_throw("--set") != nullptr)
+    if (const std::optional<std::string> error = set_argument_error(argc, argv)) {
+      std::cerr << program << ": " << *error << "\n";
+      return kExitBadInput;
+    }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

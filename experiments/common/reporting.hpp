@@ -23,11 +23,11 @@ inline constexpr int kExitRunFailed = 1;  // a run ended with a status other tha
 inline constexpr int kExitBadInput = 2;   // bad configuration, arguments or output path: nothing written
 
 // Installs the interrupt handlers (experiments/common/interrupts.hpp), parses the
-// command line (--help: prints it, exit 0; bad arguments: one line on stderr,
-// kExitBadInput), then runs body: ConfigError, ResultsFileError (a bad output path),
-// std::invalid_argument -> one line on stderr and kExitBadInput; ResultsIoError (a
-// write that failed: a full disk) and any other exception -> one line and
-// kExitRunFailed.
+// command line (--help: prints it, exit 0; bad arguments, a --set split into several
+// arguments among them: one line on stderr, kExitBadInput), then runs body:
+// ConfigError, ResultsFileError (a bad output path), std::invalid_argument -> one line
+// on stderr and kExitBadInput; ResultsIoError (a write that failed: a full disk) and
+// any other exception -> one line and kExitRunFailed.
 int run_main(CLI::App& app, int argc, char** argv, const char* program, const std::function<int()>& body);
 
 // Before any run: the results file may be written (io/output_path.hpp; a missing
