@@ -1,7 +1,8 @@
 """Type stubs of the quadsim module (python/quadsim_module.cpp)."""
 
 import os
-from typing import Any, Iterable, Mapping, Optional, Union
+import pathlib
+from typing import Any, Callable, Iterable, Mapping, Optional, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -82,7 +83,8 @@ class Status:
 
     @property
     def code(self) -> int:
-        """0 ok, 1 MAX_STEPS, 2 STEP_SIZE_UNDERFLOW, 3 NON_FINITE, 4 SOLVER_FAILURE, 5 EVENT_RATE, 6 ZENO, ..."""
+        """0 ok, 1 MAX_STEPS, 2 STEP_SIZE_UNDERFLOW, 3 NON_FINITE, 4 SOLVER_FAILURE, 5 EVENT_RATE, 6 ZENO,
+        7 ENVELOPE, 8 TIME_BUDGET, 9 INTERRUPTED"""
     @property
     def name(self) -> str: ...
     @property
@@ -140,10 +142,51 @@ class Run:
     def name(self) -> Optional[str]: ...
     def summary(self) -> str: ...
     def dataframe(self, dataset: str = "state") -> pandas.DataFrame: ...
+    def position(self) -> FloatArray:
+        """x, y, z (m), (N, 3): state columns 6, 8, 10 (a read-only view)"""
+    def velocity(self) -> FloatArray:
+        """x_dot, y_dot, z_dot (m/s), (N, 3): state columns 7, 9, 11 (a read-only view)"""
+    def attitude(self) -> FloatArray:
+        """phi, theta, psi (rad), (N, 3): state columns 0, 2, 4 (a read-only view)"""
+    def reference_position(self) -> FloatArray:
+        """x_d, y_d, z_d (m), (N, 3): reference columns 3..5 (a read-only view)"""
+    def position_error(self) -> FloatArray:
+        """e = reference_position() - position(), (N, 3) (m): e_x, e_y, e_z"""
+    def error_norm(self) -> FloatArray:
+        """|e| at every output sample, (N,) (m)"""
+    def rms_position_error(self, window: Optional[tuple[float, float]] = None) -> float:
+        """RMS of |e| (m) on window (t_a, t_b) (s); default the metrics window (= metrics["rms_position_error"])"""
+    def signal(self, name: str) -> FloatArray:
+        """One column by name ("x", "U2", "S_z", "q_phi", "aux_state/q_phi"), (N,) (a read-only view)"""
+    def __getitem__(self, name: str) -> FloatArray:
+        """run["U2"] is run.signal("U2")"""
     def save(self, path: PathLike, name: Optional[str] = None, overwrite: bool = False) -> None: ...
 
-def simulate(config: Config, record_steps: bool = False) -> Run:
-    """Runs one scenario; the GIL is released while integrating."""
+ConfigSource = Union[Config, Mapping[str, Any], PathLike]
+Progress = Union[None, bool, Callable[[float, float], Any]]
+
+def simulate(
+    config: ConfigSource,
+    overrides: Optional[Mapping[str, Any]] = None,
+    *,
+    record_steps: bool = False,
+    progress: Progress = None,
+) -> Run:
+    """Runs one scenario; the GIL is released while integrating.
+
+    config is a Config, a dict (as Config(dict)), a TOML file path (os.PathLike, or a str
+    without a line break) or TOML text (a str with a line break); overrides
+    {"section.key": value} are set on top (checked as Config.set). progress: a callable
+    progress(t, t_final) called about 4 times a second and at the end, or True for a tqdm
+    bar. Ctrl-C stops the run at its next step and raises KeyboardInterrupt, whose
+    attribute run is the run so far (status INTERRUPTED).
+    """
+
+def plot(
+    run: Union[Run, PathLike, Any], out: Optional[PathLike] = None, *, run_name: Optional[str] = None
+) -> list[pathlib.Path]:
+    """The figures of scripts/plot_run.py as PNG files in out (default: results/figures/<name>
+    for a Run, <folder>/figures/<stem> for a results file); their paths."""
 
 def load(path: PathLike) -> Union[dict[str, Run], "pandas.DataFrame"]:
     """The runs of a results file, by name; a sweep file's summary table (read_sweep)."""

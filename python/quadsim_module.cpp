@@ -15,18 +15,22 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <future>
 #include <limits>
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <utility>
 #include <vector>
 
+#include "quadsim/analysis/metrics.hpp"
 #include "quadsim/engine/scenario.hpp"
 #include "quadsim/engine/scenario_keys.hpp"
 #include "quadsim/engine/simulation.hpp"
@@ -571,20 +575,285 @@ py::object dataframe(const RunPtr& run, const std::string& dataset) {
   throw py::value_error(fmt::format("no dataset '{}' to tabulate; valid: {}", dataset, valid));
 }
 
-Run simulate_config(const Config& config, bool record_steps) {
+// ---- named quantities of a run (docs/model.md §1 state order, §9 reference columns) ----
+
+// A read-only numpy view of columns of `table` (no copy): from column `first`, shape
+// `shape`, `strides` in elements (a row is table.cols() elements).
+py::array table_columns(const RunPtr& run, const Table& table, std::size_t first, std::vector<py::ssize_t> shape,
+                        std::vector<py::ssize_t> strides) {
+  for (py::ssize_t& s : strides) s *= static_cast<py::ssize_t>(sizeof(double));
+  auto* owner = new RunPtr(run);
+  py::capsule base(owner, [](void* p) { delete static_cast<RunPtr*>(p); });
+  py::array a(py::dtype::of<double>(), std::move(shape), std::move(strides),
+              table.rows() == 0 ? nullptr : table.data.data() + first, base);
+  a.attr("setflags")(py::arg("write") = false);
+  return a;
+}
+
+// Three columns, `first`, `first + step`, `first + 2 step` (state columns 6, 8, 10:
+// first 6, step 2), N x 3.
+py::array three_columns(const RunPtr& run, const Table& table, std::size_t first, std::size_t step) {
+  return table_columns(run, table, first, {static_cast<py::ssize_t>(table.rows()), 3},
+                       {static_cast<py::ssize_t>(table.cols()), static_cast<py::ssize_t>(step)});
+}
+
+// e = (x_d - x, y_d - y, z_d - z) at every output sample, N x 3 (m): reference columns
+// 3..5 minus state columns 6, 8, 10, as the tracking metrics take it (docs/model.md §10).
+py::array position_error(const RunPtr& run) {
+  const RunResult& r = run->result;
+  const std::size_t n = r.t.size();
+  py::array_t<double> out({static_cast<py::ssize_t>(n), py::ssize_t{3}});
+  auto e = out.mutable_unchecked<2>();
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t k = 0; k < 3; ++k)
+      e(static_cast<py::ssize_t>(i), static_cast<py::ssize_t>(k)) = r.reference(i, 3 + k) - r.state(i, 6 + 2 * k);
+  return out;
+}
+
+// |e| at every output sample, N (m).
+py::array error_norm(const RunPtr& run) {
+  const RunResult& r = run->result;
+  const std::size_t n = r.t.size();
+  py::array_t<double> out(static_cast<py::ssize_t>(n));
+  auto e = out.mutable_unchecked<1>();
+  for (std::size_t i = 0; i < n; ++i) {
+    double sum = 0.0;
+    for (std::size_t k = 0; k < 3; ++k) {
+      const double d = r.reference(i, 3 + k) - r.state(i, 6 + 2 * k);
+      sum += d * d;
+    }
+    e(static_cast<py::ssize_t>(i)) = std::sqrt(sum);
+  }
+  return out;
+}
+
+// The RMS of |e| over a window (s): the tracking metric (analysis/metrics.hpp), by default
+// on the run's metrics window, so that it equals metrics["rms_position_error"].
+double rms_position_error(const RunPtr& run, const std::optional<std::pair<double, double>>& window) {
+  const Window w = window ? Window{window->first, window->second} : default_window(run->scenario);
+  try {
+    return tracking_metrics(run->result, w).position.rms;
+  } catch (const std::invalid_argument& e) {
+    throw py::value_error(fmt::format("rms_position_error: {}", e.what()));
+  }
+}
+
+// One column by name, a read-only view (N): the first dataset holding it in the order
+// state, control, surface, gain, reference, aux_state ("q_phi" is the gain in use), or
+// "dataset/column" ("aux_state/q_phi").
+py::array signal(const RunPtr& run, const std::string& name) {
+  static constexpr const char* kOrder[] = {"state", "control", "surface", "gain", "reference", "aux_state"};
+  const RunResult& r = run->result;
+  const auto table_of = [&](const std::string& dataset) -> const Table* {
+    for (const auto& f : kTables)
+      if (dataset == f.name) return &(r.*(f.table));
+    return nullptr;
+  };
+  const auto slash = name.find('/');
+  const std::string dataset = slash == std::string::npos ? "" : name.substr(0, slash);
+  const std::string column = slash == std::string::npos ? name : name.substr(slash + 1);
+  std::vector<std::string> known;
+  for (const char* d : kOrder) {
+    const Table& t = *table_of(d);
+    for (std::size_t c = 0; c < t.cols(); ++c) {
+      if ((dataset.empty() || dataset == d) && t.columns[c] == column)
+        return table_columns(run, t, c, {static_cast<py::ssize_t>(t.rows())}, {static_cast<py::ssize_t>(t.cols())});
+      known.push_back(t.columns[c]);
+    }
+  }
+  if (!dataset.empty() && table_of(dataset) == nullptr)
+    throw py::key_error(fmt::format("signal '{}': no dataset '{}'; valid: state, control, surface, gain, reference, "
+                                    "aux_state",
+                                    name, dataset));
+  const std::string hint = nearest(column, known);
+  std::string valid;
+  for (const char* d : kOrder) {
+    valid += fmt::format("{}{}: ", valid.empty() ? "" : "; ", d);
+    const Table& t = *table_of(d);
+    for (std::size_t c = 0; c < t.cols(); ++c) valid += (c ? ", " : "") + t.columns[c];
+  }
+  throw py::key_error(fmt::format("no signal '{}'{} in this run; the columns are {}", name,
+                                  hint.empty() ? "" : fmt::format(" (did you mean '{}'?)", hint), valid));
+}
+
+// ---- simulate(): what a configuration may be, overrides, progress and Ctrl-C ------------
+
+[[noreturn]] void raise(PyObject* type, const std::string& message);
+
+// simulate()'s first argument: a Config (copied), a dict (as Config(dict)), TOML text (a
+// str with a line break, as Config.from_toml) or a TOML file (os.PathLike, or a str
+// without a line break, as Config(path)): the forms sweep() takes its specification in.
+Config config_of(const py::handle& config) {
+  if (py::isinstance<Config>(config)) return config.cast<Config>();
+  if (PyDict_Check(config.ptr())) return config_from_dict(config.cast<py::dict>());
+  if (PyUnicode_Check(config.ptr())) {
+    const std::string s = config.cast<std::string>();
+    return s.find('\n') == std::string::npos ? config_from_file(s) : config_from_toml(s);
+  }
+  if (py::hasattr(config, "__fspath__"))
+    return config_from_file(py::module_::import("os").attr("fspath")(config).cast<std::string>());
+  throw py::type_error(fmt::format("simulate({}): expected a quadsim.Config, a dict {{\"section\": {{\"key\": value}}}}, "
+                                   "a TOML file path or TOML text (a str with a line break)",
+                                   repr_of(config)));
+}
+
+// overrides: {"section.key": value} (or nested, as Config(dict)) set on top of the
+// configuration, each key checked as Config.set checks it, the general before the
+// particular as in a TOML file; each recorded as a "# set" line of the source.
+void apply_overrides(Config& c, const py::handle& overrides) {
+  if (!PyDict_Check(overrides.ptr()))
+    throw py::type_error(fmt::format("simulate: overrides = {}: expected a dict {{\"section.key\": value}}, e.g. "
+                                     "{{\"scenario.t_final\": 5.0}}",
+                                     repr_of(overrides)));
+  std::vector<config::PendingValue> values;
+  std::string record;
+  Walk walk;
+  collect_dict(overrides.cast<py::dict>(), "", walk, values, record);
+  Scenario changed = c.scenario;
+  config::set_values(changed, values);
+  for (const config::PendingValue& v : values)
+    if (v.path.key->full_name().ends_with(".table.file"))
+      config::reread_table_files(changed, v.path.key->full_name(), {});
+  config::read_table_files(changed, {});  // the tables of a kind just chosen
+  c.scenario = std::move(changed);
+  if (!c.source.empty() && c.source.back() != '\n') c.source += '\n';
+  std::size_t start = 0;
+  for (std::size_t end; (end = record.find('\n', start)) != std::string::npos; start = end + 1)
+    c.source += fmt::format("# set {}\n", std::string_view(record).substr(start, end - start));
+}
+
+// What simulate(progress=...) reports to: nothing (None, False), a tqdm bar (True) or a
+// callable progress(t, t_final). Used with the GIL held.
+class ProgressReport {
+ public:
+  ProgressReport(const py::object& progress, double t_final) : t_final_(t_final) {
+    if (progress.is_none() || (PyBool_Check(progress.ptr()) && !PyObject_IsTrue(progress.ptr()))) return;
+    if (PyBool_Check(progress.ptr())) {
+      py::module_ tqdm;
+      try {
+        tqdm = py::module_::import("tqdm");
+      } catch (py::error_already_set& e) {
+        if (!e.matches(PyExc_ImportError)) throw;
+        raise(PyExc_ModuleNotFoundError,
+              "simulate(progress=True) draws a tqdm bar, and the module tqdm is not installed (Debian: apt install "
+              "python3-tqdm; else pip install tqdm); or pass a callable progress(t, t_final)");
+      }
+      bar_ = tqdm.attr("tqdm")(py::arg("total") = t_final, py::arg("unit") = "s", py::arg("desc") = "quadsim.simulate",
+                               py::arg("bar_format") = "{l_bar}{bar}| t = {n:.4g} / {total:.4g} s [{elapsed}<{remaining}]");
+      return;
+    }
+    if (!PyCallable_Check(progress.ptr()))
+      throw py::type_error(fmt::format("simulate: progress = {}: expected None, True (a tqdm bar) or a callable "
+                                       "progress(t, t_final)",
+                                       repr_of(progress)));
+    callback_ = progress;
+  }
+  ProgressReport(const ProgressReport&) = delete;
+  ProgressReport& operator=(const ProgressReport&) = delete;
+  ~ProgressReport() {
+    if (!bar_) return;
+    try {
+      bar_.attr("close")();
+    } catch (py::error_already_set& e) {
+      e.discard_as_unraisable("quadsim.simulate: closing the progress bar");
+    }
+  }
+
+  bool active() const { return bool(callback_) || bool(bar_); }
+  // t: the simulated time reached (s).
+  void report(double t) {
+    if (callback_) callback_(t, t_final_);
+    if (bar_) {
+      bar_.attr("update")(t - bar_.attr("n").cast<double>());
+    }
+  }
+
+ private:
+  double t_final_;
+  py::object callback_, bar_;
+};
+
+// Integrates with the GIL released. On Python's main thread, or with a progress report,
+// the run goes to a worker thread while this one checks for Ctrl-C every 50 ms and
+// reports every 250 ms (with the GIL, briefly): the engine itself only reads a flag and
+// writes the time reached (RunOptions::stop, ::progress). A KeyboardInterrupt (or an
+// exception of the progress callable) stops the run at its next step; `error` holds it.
+RunResult run_watched(const Scenario& scenario, bool record_steps, ProgressReport& report, bool watch,
+                      std::optional<py::error_already_set>& error) {
+  RunOptions options;
+  options.record_steps = record_steps;
+  const py::gil_scoped_release release;
+  if (!watch) return simulate(scenario, options);
+  std::atomic<bool> stop{false};
+  std::atomic<double> t_now{0.0};
+  options.stop = &stop;
+  options.progress = &t_now;
+  auto run = std::async(std::launch::async, [&] { return simulate(scenario, options); });
+  using clock = std::chrono::steady_clock;
+  auto last_report = clock::now();
+  while (run.wait_for(std::chrono::milliseconds(50)) != std::future_status::ready) {
+    if (error) continue;  // stopped: the run ends at its next step
+    const py::gil_scoped_acquire gil;
+    if (PyErr_CheckSignals() != 0) {
+      error.emplace();  // fetches the KeyboardInterrupt (or what a signal handler raised)
+      stop = true;
+      continue;
+    }
+    if (report.active() && clock::now() - last_report >= std::chrono::milliseconds(250)) {
+      last_report = clock::now();
+      try {
+        report.report(t_now.load(std::memory_order_relaxed));
+      } catch (py::error_already_set& e) {
+        error.emplace(std::move(e));
+        stop = true;
+      }
+    }
+  }
+  return run.get();
+}
+
+// quadsim.simulate(config, overrides=None, *, record_steps=False, progress=None).
+Run simulate_python(const py::object& config, py::object overrides, bool record_steps, const py::object& progress) {
+  // simulate(config, True): the earlier positional record_steps.
+  if (PyBool_Check(overrides.ptr())) {
+    record_steps = record_steps || PyObject_IsTrue(overrides.ptr()) != 0;
+    overrides = py::none();
+  }
+  Config c = config_of(config);
+  if (!overrides.is_none()) apply_overrides(c, overrides);
   auto d = std::make_shared<RunData>();
-  d->scenario = config.scenario;  // copied with the GIL held: the Config may change afterwards
-  d->config_source = config.source;
+  d->scenario = std::move(c.scenario);
+  d->config_source = std::move(c.source);
   validate(d->scenario);
+  ProgressReport report(progress, d->scenario.t_final);
+  const py::module_ threading = py::module_::import("threading");
+  const bool main_thread = threading.attr("current_thread")().is(threading.attr("main_thread")());
+  std::optional<py::error_already_set> error;
+  d->result = run_watched(d->scenario, record_steps, report, main_thread || report.active(), error);
   RunPtr run;
   {
-    py::gil_scoped_release release;
-    RunOptions options;
-    options.record_steps = record_steps;
-    d->result = simulate(d->scenario, options);
+    const py::gil_scoped_release release;
     run = finish(std::move(d));
   }
-  return {run};
+  const RunResult& r = run->result;
+  if (report.active() && !error) {
+    try {
+      report.report(r.t.empty() ? 0.0 : r.t.back());
+    } catch (py::error_already_set& e) {
+      error.emplace(std::move(e));
+    }
+  }
+  if (!error) return {run};
+  // The run so far goes with the exception, as its attribute run.
+  py::setattr(error->value(), "run", py::cast(Run{run}));
+  if (error->matches(PyExc_KeyboardInterrupt)) {
+    const py::object stream = py::module_::import("sys").attr("stderr");
+    if (!stream.is_none())
+      stream.attr("write")(fmt::format("quadsim.simulate: stopped at t = {:.6g} of {:g} s; the run so far (status {}) "
+                                       "is the exception's .run\n",
+                                       r.t.empty() ? 0.0 : r.t.back(), run->scenario.t_final, status_name(r.status.code)));
+  }
+  throw *error;
 }
 
 // ---- files ----------------------------------------------------------------------------
@@ -878,6 +1147,86 @@ py::object sweep_specification(const py::object& spec, std::optional<long> threa
   });
 }
 
+// ---- plot(): the figures of scripts/plot_run.py -------------------------------------------
+
+// scripts/plot_run.py as a module, from the first place that has it: $QUADSIM_SCRIPTS,
+// the installed scripts (PREFIX/share/quadsim/scripts, found from the module's folder),
+// the build tree's build/share/quadsim/scripts, the source tree the module was built
+// from. Imported once per path (sys.modules["quadsim_plot_run"]); the script selects
+// matplotlib's Agg backend, and the caller's backend (a notebook's inline one) is kept.
+py::object plot_run_module() {
+  namespace fs = std::filesystem;
+  const py::module_ os = py::module_::import("os");
+  const fs::path module_dir = fs::path(py::module_::import("quadsim").attr("__file__").cast<std::string>()).parent_path();
+  std::vector<std::pair<std::string, fs::path>> places;
+  const py::object from_env = os.attr("environ").attr("get")("QUADSIM_SCRIPTS");
+  if (!from_env.is_none()) {
+    const fs::path folder = from_env.cast<std::string>();
+    std::error_code ec;
+    if (!fs::is_regular_file(folder / "plot_run.py", ec))
+      raise(PyExc_FileNotFoundError, fmt::format("quadsim.plot: QUADSIM_SCRIPTS = {} holds no plot_run.py (it names the "
+                                                 "folder of the plot scripts, PREFIX/share/quadsim/scripts)",
+                                                 folder.string()));
+    places.emplace_back("$QUADSIM_SCRIPTS", folder);
+  }
+  places.emplace_back("installed", module_dir / QUADSIM_SCRIPTS_FROM_MODULE);
+  places.emplace_back("build tree", module_dir / ".." / "share" / "quadsim" / "scripts");
+  places.emplace_back("source tree", fs::path(QUADSIM_SOURCE_DIR) / "scripts");
+  std::optional<fs::path> script;
+  std::string searched;
+  for (const auto& [what, folder] : places) {
+    std::error_code ec;
+    if (fs::is_regular_file(folder / "plot_run.py", ec)) {
+      script = fs::weakly_canonical(folder / "plot_run.py", ec);
+      break;
+    }
+    searched += fmt::format("{}{} ({})", searched.empty() ? "" : ", ", folder.lexically_normal().string(), what);
+  }
+  if (!script)
+    raise(PyExc_FileNotFoundError, fmt::format("quadsim.plot: no plot_run.py in {}; set QUADSIM_SCRIPTS to the folder "
+                                               "of the plot scripts",
+                                               searched));
+  const py::dict modules = py::module_::import("sys").attr("modules");
+  if (modules.contains("quadsim_plot_run")) {
+    py::object cached = modules["quadsim_plot_run"];
+    if (py::hasattr(cached, "__file__") && cached.attr("__file__").cast<std::string>() == script->string()) return cached;
+  }
+  const py::module_ util = py::module_::import("importlib.util");
+  const py::module_ matplotlib = py::module_::import("matplotlib");
+  const py::object backend = matplotlib.attr("get_backend")();
+  const py::object spec = util.attr("spec_from_file_location")("quadsim_plot_run", script->string());
+  py::object module = util.attr("module_from_spec")(spec);
+  spec.attr("loader").attr("exec_module")(module);
+  if (!matplotlib.attr("get_backend")().equal(backend)) matplotlib.attr("use")(backend);
+  modules["quadsim_plot_run"] = module;
+  return module;
+}
+
+// quadsim.plot(source, out=None, *, run_name=None): plot_run.draw's figure paths.
+py::object plot_figures(const py::object& source, const py::object& out, const py::object& run_name) {
+  const py::module_ pathlib = py::module_::import("pathlib");
+  const bool is_path = PyUnicode_Check(source.ptr()) || py::hasattr(source, "__fspath__");
+  if (!is_path && !py::isinstance<Run>(source) && !(py::hasattr(source, "t") && py::hasattr(source, "state")))
+    throw py::type_error(fmt::format("quadsim.plot({}): expected a quadsim.Run (or an object with its attributes) or "
+                                     "the path of a results file",
+                                     repr_of(source)));
+  py::object folder = out;
+  if (folder.is_none()) {
+    // As the binaries' --plot: <results folder>/figures/<file stem>; a Run's under results/.
+    if (is_path) {
+      const py::object file = pathlib.attr("Path")(source);
+      folder = py::object(file.attr("parent")) / py::str("figures") / py::object(file.attr("stem"));
+    } else {
+      py::object name = run_name.is_none() ? py::getattr(source, "name", py::none()) : run_name;
+      folder = pathlib.attr("Path")("results") / py::str("figures") / (name.is_none() ? py::str("run") : py::str(name));
+    }
+  }
+  const py::object drawn = plot_run_module().attr("draw")(source, folder, run_name);
+  py::list paths;
+  for (auto p : drawn) paths.append(pathlib.attr("Path")(p));
+  return paths;
+}
+
 // ---- pickling (process pools) -----------------------------------------------------------
 
 // A Config pickles as its keys' values ({"section.key": value} of every key its
@@ -1114,6 +1463,31 @@ A failed run keeps its samples up to the failure; status says why.)doc")
       .def("dataframe", [](const Run& r, const std::string& dataset) { return dataframe(r.data, dataset); },
            py::arg("dataset") = "state",
            "One dataset as a pandas DataFrame indexed by t, with its column names.")
+      .def("position", [](const Run& r) { return three_columns(r.data, r.data->result.state, 6, 2); },
+           "x, y, z (m), N x 3: state columns 6, 8, 10 (a read-only view).")
+      .def("velocity", [](const Run& r) { return three_columns(r.data, r.data->result.state, 7, 2); },
+           "x_dot, y_dot, z_dot (m/s), N x 3: state columns 7, 9, 11 (a read-only view).")
+      .def("attitude", [](const Run& r) { return three_columns(r.data, r.data->result.state, 0, 2); },
+           "phi, theta, psi (rad), N x 3: state columns 0, 2, 4 (a read-only view).")
+      .def("reference_position", [](const Run& r) { return three_columns(r.data, r.data->result.reference, 3, 1); },
+           "x_d, y_d, z_d (m), N x 3: reference columns 3..5 (a read-only view).")
+      .def("position_error", [](const Run& r) { return position_error(r.data); },
+           "e = reference_position() - position(), N x 3 (m), columns e_x, e_y, e_z (a new array).")
+      .def("error_norm", [](const Run& r) { return error_norm(r.data); },
+           "|e| = sqrt(e_x^2 + e_y^2 + e_z^2) at every output sample, N (m).")
+      .def("rms_position_error",
+           [](const Run& r, std::optional<std::pair<double, double>> window) { return rms_position_error(r.data, window); },
+           py::arg("window") = py::none(),
+           R"doc(The RMS of |e| (m) over the samples of window = (t_a, t_b) (s), both ends included
+(docs/model.md §10); by default the run's metrics window, so that it equals
+metrics["rms_position_error"]. ValueError for a window outside the run.)doc")
+      .def("signal", [](const Run& r, const std::string& name) { return signal(r.data, name); }, py::arg("name"),
+           R"doc(One recorded column by name, N values (a read-only view): "x", "U2", "S_z", "q_phi",
+"x_d", "phi_f", ... from the first dataset that has it in the order state, control,
+surface, gain, reference, aux_state; "dataset/column" names one ("aux_state/q_phi").
+KeyError for an unknown name, with the valid ones.)doc")
+      .def("__getitem__", [](const Run& r, const std::string& name) { return signal(r.data, name); }, py::arg("name"),
+           "run[\"U2\"] is run.signal(\"U2\").")
       .def("save",
            [](const Run& r, const std::filesystem::path& path, std::optional<std::string> name, bool overwrite) {
              save_runs(path, {{name ? *name : run_label(r.data), r.data}}, overwrite);
@@ -1126,11 +1500,26 @@ name and renamed when complete. An existing file is replaced only with overwrite
       .def(py::pickle([](const Run& r) { return run_state(r.data); },
                       [](const py::tuple& state) { return run_from_state(state); }));
 
-  m.def("simulate", &simulate_config, py::arg("config"), py::arg("record_steps") = false,
-        R"doc(Runs one scenario and returns its Run. Raises ConfigError for an invalid configuration;
-a numerical failure does not raise: the Run keeps the samples reached and its status says
+  m.def("simulate", &simulate_python, py::arg("config"), py::arg("overrides") = py::none(), py::kw_only(),
+        py::arg("record_steps") = false, py::arg("progress") = py::none(),
+        R"doc(Runs one scenario and returns its Run.
+
+config     a Config, a dict {"section": {"key": value}} (or "section.key": value, as
+           Config(dict)), a TOML file path (os.PathLike, or a str without a line break) or
+           TOML text (a str with a line break)
+overrides  {"section.key": value} set on top, e.g. {"scenario.t_final": 5.0}, each
+           checked as Config.set checks it (the config itself is not changed)
+record_steps  also record U and S at every accepted step (Run.steps)
+progress   None; a callable progress(t, t_final) (s), called about 4 times a second of
+           wall time while the run integrates and once when it ends; or True for a tqdm
+           progress bar (needs the tqdm module)
+
+Raises ConfigError for an invalid configuration or override, before the run; a
+numerical failure does not raise: the Run keeps the samples reached and its status says
 why. The GIL is released while integrating, so threads run simulations in parallel.
-record_steps=True also records U and S at every accepted step (Run.steps).)doc");
+Ctrl-C stops the run at its next step and raises KeyboardInterrupt; the run so far
+(status INTERRUPTED) is the exception's attribute run, as is the run of an exception
+raised by the progress callable.)doc");
 
   m.def(
       "load",
@@ -1184,6 +1573,23 @@ sweep.* attributes (axes, fingerprint, runs, cells, samples, seed, state, spec) 
       py::arg("path"), py::arg("runs"), py::arg("overwrite") = false,
       R"doc(Writes several runs into one file: runs is {name: Run} or a list of Runs (each under its
 loaded name, or "run"). The file's configuration attributes are the first run's.)doc");
+
+  m.def("plot", &plot_figures, py::arg("run"), py::arg("out") = py::none(), py::kw_only(),
+        py::arg("run_name") = py::none(),
+        R"doc(Draws the figures of one run with scripts/plot_run.py (trajectory_3d, position, errors,
+controls, surfaces; controls_zoom with record_steps, events in event mode) as PNG files
+with an index.txt, and returns their paths (a list of pathlib.Path).
+
+run       a Run (or an object with its attributes), or the path of a results file
+out       the folder (made when missing); default: for a Run results/figures/<name>
+          ("run" when it has none), for a file <its folder>/figures/<its stem>, as the
+          binaries' --plot
+run_name  a file's run to draw (default: its one run, or each into out/<name>/); for a
+          Run the name in the titles
+
+The script is found in $QUADSIM_SCRIPTS, the installed PREFIX/share/quadsim/scripts, the
+build tree's share/quadsim/scripts or the source tree the module was built from; it
+needs matplotlib and h5py. The caller's matplotlib backend is kept.)doc");
 
   m.def("sweep", &sweep_specification, py::arg("spec"), py::arg("threads") = py::none(), py::arg("out") = py::none(),
         py::arg("progress") = false, py::arg("overwrite") = false, py::arg("resume") = false,

@@ -1,0 +1,93 @@
+"""quadsim.plot: scripts/plot_run.py's figures of a Run (drawn once, in a process of its
+own, to check the caller's matplotlib backend is kept); where they go by default and
+where the script is found (QUADSIM_SCRIPTS first), with a stand-in script that records
+what it is given."""
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+import quadsim
+
+ALWAYS = {"trajectory_3d", "position", "errors", "controls", "surfaces"}
+
+STAND_IN = '''
+import pathlib
+calls = []
+def draw(source, out_dir, run_name=None):
+    calls.append((source, out_dir, run_name))
+    return [str(pathlib.Path(out_dir) / "figure.png")]
+'''
+
+
+@pytest.fixture(scope="module")
+def run():
+    return quadsim.simulate({"scenario": {"t_final": 1.0}})
+
+
+@pytest.fixture
+def stand_in(tmp_path, monkeypatch):
+    """A plot_run.py in $QUADSIM_SCRIPTS that records its calls."""
+    folder = tmp_path / "my_scripts"
+    folder.mkdir()
+    (folder / "plot_run.py").write_text(STAND_IN)
+    monkeypatch.setenv("QUADSIM_SCRIPTS", str(folder))
+    return folder
+
+
+def calls():
+    return sys.modules["quadsim_plot_run"].calls
+
+
+def test_draws_the_figures_and_keeps_the_callers_backend(tmp_path):
+    script = textwrap.dedent("""
+        import matplotlib
+        matplotlib.use("pdf")
+        import quadsim, sys
+        run = quadsim.simulate({"scenario": {"t_final": 1.0}}, record_steps=True)
+        paths = quadsim.plot(run, sys.argv[1])
+        print(matplotlib.get_backend())
+        print(" ".join(sorted(type(p).__name__ + ":" + str(p) for p in paths)))
+    """)
+    env = {k: v for k, v in os.environ.items() if k not in ("MPLBACKEND", "QUADSIM_SCRIPTS")}
+    out = tmp_path / "figs"
+    p = subprocess.run([sys.executable, "-c", script, str(out)], capture_output=True, text=True, env=env)
+    assert p.returncode == 0, p.stderr
+    backend, paths = p.stdout.splitlines()
+    assert backend == "pdf"
+    paths = [Path(item.split(":", 1)[1]) for item in paths.split() if item.startswith("PosixPath:")]
+    assert {q.stem for q in paths} == ALWAYS | {"controls_zoom"} and {q.parent for q in paths} == {out}
+    assert all(q.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for q in paths)
+    index = (out / "index.txt").read_text().splitlines()
+    assert sorted(line.split(":")[0] for line in index) == sorted(q.name for q in paths)
+
+
+def test_quadsim_scripts_is_searched_first(run, stand_in, tmp_path):
+    assert quadsim.plot(run, tmp_path / "figs") == [tmp_path / "figs" / "figure.png"]
+    assert Path(sys.modules["quadsim_plot_run"].__file__) == (stand_in / "plot_run.py").resolve()
+    source, out_dir, run_name = calls()[-1]
+    assert source is run and Path(out_dir) == tmp_path / "figs" and run_name is None
+
+
+def test_the_default_folders_are_those_of_the_binaries(run, stand_in, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    quadsim.plot(run)
+    assert Path(calls()[-1][1]) == Path("results/figures/run")
+    run.save("out/paper.h5", name="nominal")
+    quadsim.plot(quadsim.load("out/paper.h5")["nominal"])
+    assert Path(calls()[-1][1]) == Path("results/figures/nominal")
+    quadsim.plot("out/paper.h5")
+    assert calls()[-1][0] == "out/paper.h5" and Path(calls()[-1][1]) == Path("out/figures/paper")
+    quadsim.plot(Path("out/paper.h5"), "elsewhere", run_name="nominal")
+    assert calls()[-1][1:] == ("elsewhere", "nominal")
+
+
+def test_bad_input(run, tmp_path, monkeypatch):
+    with pytest.raises(TypeError, match=r"quadsim.plot\(42\): expected a quadsim.Run"):
+        quadsim.plot(42)
+    monkeypatch.setenv("QUADSIM_SCRIPTS", str(tmp_path / "nowhere"))
+    with pytest.raises(FileNotFoundError, match="QUADSIM_SCRIPTS = .*nowhere holds no plot_run.py"):
+        quadsim.plot(run, tmp_path / "figs")
