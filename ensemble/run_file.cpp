@@ -91,10 +91,14 @@ std::string run_summary(const std::string& name, const Scenario& scenario, const
                                                               run.t.empty() ? 0.0 : run.t.back()};
   const auto& s = scenario;
   std::string out;
-  out += fmt::format("run {}: {} / {} / {} (eps {:g}, {}), integrator {} (rtol {:g}, atol {:g}{})\n", name,
+  // The boundary-layer width only where the switching function has one (sat, tanh:
+  // docs/model.md §4.2); sign, and event mode (sign by root finding), have none.
+  const bool boundary_layer = s.controller.switching != Switching::kSign;
+  out += fmt::format("{}: {} / {}{} / {} mode, {} actuator, integrator {} (rtol {:g}, atol {:g}{})\n", name,
                      reaching_law_name(s.controller.reaching_law),
                      kSwitchingNames[static_cast<int>(s.controller.switching)],
-                     kSwitchingModeNames[static_cast<int>(s.controller.switching_mode)], s.controller.epsilon,
+                     boundary_layer ? fmt::format(" (eps {:g})", s.controller.epsilon) : "",
+                     kSwitchingModeNames[static_cast<int>(s.controller.switching_mode)],
                      kActuatorNames[static_cast<int>(s.actuator.kind)], s.integrator, s.integrator_options.rtol,
                      s.integrator_options.atol,
                      integrator_info(s.integrator).adaptive ? "" : fmt::format(", h {:g}", s.integrator_options.h));
@@ -130,10 +134,11 @@ std::string run_summary(const std::string& name, const Scenario& scenario, const
   }
   if (m.high_frequency_share) {
     const auto& hf = *m.high_frequency_share;
-    out += fmt::format("  control energy above {:g} Hz: U1 {:.2e}  U2 {:.2e}  U3 {:.2e}  U4 {:.2e}\n", m.cutoff_hz,
-                       hf[0], hf[1], hf[2], hf[3]);
+    out += fmt::format("  share of control energy above {:g} Hz: U1 {:.3g}  U2 {:.3g}  U3 {:.3g}  U4 {:.3g}\n",
+                       m.cutoff_hz, hf[0], hf[1], hf[2], hf[3]);
   } else if (m.chattering) {
-    out += fmt::format("  control energy above {:g} Hz: not computed ({})\n", m.cutoff_hz, m.high_frequency_reason);
+    out += fmt::format("  share of control energy above {:g} Hz: not computed ({})\n", m.cutoff_hz,
+                       m.high_frequency_reason);
   }
   if (m.chattering) {
     const auto& zc = m.chattering->surface_zero_crossings_per_s;

@@ -4,7 +4,10 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <iostream>
+#include <string>
+#include <vector>
 
 #include "quadsim/config/toml.hpp"
 #include "quadsim/experiments/common/options.hpp"
@@ -16,6 +19,57 @@
 
 using namespace quadsim;
 using namespace quadsim::cli;
+
+namespace {
+
+// text in lines of at most width characters, broken at blanks (a longer word is a line).
+std::vector<std::string> wrap(const std::string& text, std::size_t width) {
+  std::vector<std::string> lines(1);
+  std::size_t start = 0;
+  while (start < text.size()) {
+    const std::size_t end = std::min(text.find(' ', start), text.size());
+    const std::string word = text.substr(start, end - start);
+    if (!lines.back().empty() && lines.back().size() + 1 + word.size() > width) lines.emplace_back();
+    lines.back() += (lines.back().empty() ? "" : " ") + word;
+    start = end + 1;
+  }
+  return lines;
+}
+
+// --list-keys: one key a line in four columns, name, type, default and meaning, each
+// starting at the same offset on every line. The name column is as wide as the longest
+// name; a type or default longer than its column continues on the lines below, in its
+// column (the meaning, the last column, is left whole).
+std::string key_table(const std::vector<config::ConfigKeyInfo>& keys) {
+  constexpr std::size_t kTypeWidth = 26, kDefaultWidth = 24;
+  constexpr const char* kGap = "  ";
+  std::size_t name_width = 0;
+  for (const auto& k : keys) name_width = std::max(name_width, k.name.size());
+  std::vector<std::vector<std::string>> types, defaults;
+  std::size_t type_width = kTypeWidth, default_width = kDefaultWidth;
+  for (const auto& k : keys) {
+    types.push_back(wrap(k.type, kTypeWidth));
+    defaults.push_back(wrap(k.default_value, kDefaultWidth));
+    for (const std::string& line : types.back()) type_width = std::max(type_width, line.size());
+    for (const std::string& line : defaults.back()) default_width = std::max(default_width, line.size());
+  }
+  std::string out;
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    const std::size_t lines = std::max(types[i].size(), defaults[i].size());
+    for (std::size_t l = 0; l < lines; ++l) {
+      const auto part = [&](const std::vector<std::string>& column) { return l < column.size() ? column[l] : ""; };
+      std::string line = fmt::format("{:<{}}{}{:<{}}{}{}{:<{}}", l == 0 ? keys[i].name : "", name_width, kGap,
+                                     part(types[i]), type_width, kGap, l == 0 ? "default " : "        ",
+                                     part(defaults[i]), default_width);
+      if (l == 0) line += kGap + keys[i].doc;
+      line.erase(line.find_last_not_of(' ') + 1);
+      out += line + "\n";
+    }
+  }
+  return out;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"quadsim simulate: one closed-loop run of a scenario (default: the paper scenario), written to HDF5"};
@@ -35,8 +89,7 @@ int main(int argc, char** argv) {
                  "folder for the figures of --plot (implies --plot; default: <out folder>/figures/<out file's stem>)");
   return run_main(app, argc, argv, "simulate", [&] {
     if (list_keys) {
-      for (const auto& k : config::config_keys())
-        fmt::print("{:<32} {:<24} default {:<22} {}\n", k.name, k.type, k.default_value, k.doc);
+      fmt::print("{}", key_table(config::config_keys()));
       return kExitOk;
     }
     if (common.out.empty()) throw ConfigError("--out FILE.h5 is required");

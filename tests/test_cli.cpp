@@ -189,6 +189,113 @@ TEST_F(CliTest, ListKeysDocumentsEveryKey) {
   for (const auto& key : config::config_keys()) EXPECT_NE(o.text.find(key.name), std::string::npos) << key.name;
 }
 
+// The four columns start at the same offsets on every line, whatever the width of a
+// type ("one of nominal, adaptive, ...") or default (the 12 zeros of the initial state):
+// a long one continues on the lines below, in its column, and reads back whole.
+TEST_F(CliTest, ListKeysColumnsLineUp) {
+  const Output o = run("--list-keys");
+  ASSERT_EQ(o.exit_code, 0) << o.text;
+  std::vector<std::string> lines;
+  for (std::size_t start = 0; start < o.text.size();) {
+    const std::size_t end = o.text.find('\n', start);
+    lines.push_back(o.text.substr(start, end - start));
+    start = end + 1;
+  }
+  const auto keys = config::config_keys();
+  ASSERT_FALSE(keys.empty());
+  // The offsets, from the first key's line: type after the name's blanks, then
+  // "default ", then the meaning at the end.
+  const std::size_t type_at = lines[0].find_first_not_of(' ', keys[0].name.size());
+  const std::size_t default_at = lines[0].find("default ", type_at) + 8;
+  const std::size_t doc_at = lines[0].size() - keys[0].doc.size();
+  ASSERT_LT(default_at, doc_at) << lines[0];
+  const auto trim = [](std::string s) {
+    s.erase(0, s.find_first_not_of(' '));
+    s.erase(s.find_last_not_of(' ') + 1);
+    return s;
+  };
+  const auto column = [&](const std::string& line, std::size_t from, std::size_t to) {
+    if (from >= line.size()) return std::string();
+    EXPECT_TRUE(from == 0 || line[from - 1] == ' ') << "a column runs into the next at " << from << ":\n" << line;
+    return trim(line.substr(from, to - from));
+  };
+  std::size_t next = 0, continued = 0;
+  for (const auto& key : keys) {
+    SCOPED_TRACE(key.name);
+    ASSERT_LT(next, lines.size());
+    const std::string& first = lines[next];
+    EXPECT_EQ(column(first, 0, type_at), key.name) << first;
+    EXPECT_EQ(first.substr(default_at - 8, 8), "default ") << first;
+    ASSERT_GE(first.size(), doc_at) << first;
+    EXPECT_EQ(first.substr(doc_at), key.doc) << first;
+    std::string type = column(first, type_at, default_at - 8), value = column(first, default_at, doc_at);
+    for (++next; next < lines.size() && lines[next].starts_with(' '); ++next, ++continued) {
+      const std::string& line = lines[next];
+      EXPECT_EQ(column(line, 0, type_at), "") << line;
+      EXPECT_LE(line.size(), doc_at) << "a continuation line reaches the meaning's column:\n" << line;
+      for (auto [part, text] : {std::pair{&type, column(line, type_at, default_at - 8)},
+                                std::pair{&value, column(line, default_at, doc_at)}})
+        if (!text.empty()) *part += " " + text;
+    }
+    EXPECT_EQ(type, key.type);
+    EXPECT_EQ(value, key.default_value);
+  }
+  EXPECT_EQ(next, lines.size()) << "lines after the last key";
+  EXPECT_GT(continued, 0u) << "no type or default was long enough to continue: the test checks no wrapping";
+}
+
+// The summary's first line names the run once ("run: ..."; it read "run run: ...") and
+// gives the boundary layer's eps only where the switching function has one.
+TEST_F(CliTest, SummaryHeaderNamesTheRunOnceAndEpsWhereItApplies) {
+  const auto header = [&](const std::string& args) {
+    const Output o = run("--set scenario.t_final=0.3 --overwrite --out " + out_file() + " " + args);
+    EXPECT_EQ(o.exit_code, 0) << o.text;
+    // The spectral metric is a share of the energy (it read "control energy above 5 Hz").
+    EXPECT_NE(o.text.find("\n  share of control energy above 5 Hz: "), std::string::npos) << o.text;
+    return o.text.substr(0, o.text.find('\n'));
+  };
+  EXPECT_EQ(header(""),
+            "run: nominal / tanh (eps 0.01) / smooth mode, ideal actuator, integrator cvode_bdf (rtol 1e-06, atol "
+            "1e-08)");
+  EXPECT_EQ(header("--run-name helix --set controller.switching=sat --set controller.epsilon=0.05 --set "
+                   "integrator.name=rk4 --set integrator.h=1e-3"),
+            "helix: nominal / sat (eps 0.05) / smooth mode, ideal actuator, integrator rk4 (rtol 1e-06, atol 1e-08, "
+            "h 0.001)");
+  EXPECT_EQ(header("--set controller.switching=sign --set integrator.name=rk4 --set integrator.h=1e-3"),
+            "run: nominal / sign / smooth mode, ideal actuator, integrator rk4 (rtol 1e-06, atol 1e-08, h 0.001)");
+  EXPECT_EQ(header("--set controller.switching=sign --set controller.switching_mode=event --set "
+                   "controller.reaching_law=adaptive"),
+            "run: adaptive / sign / event mode, ideal actuator, integrator cvode_bdf (rtol 1e-06, atol 1e-08)");
+}
+
+// A KEY=VALUE the shell split (a blank instead of '='): the message says how to write it,
+// where CLI11 alone took the value for the configuration file ("File does not exist: rk45").
+TEST_F(CliTest, SplitSetSaysHowToWriteIt) {
+  const std::string config = write_config("[scenario]\nt_final = 0.5\n");
+  const std::string one_argument = "--set takes KEY=VALUE as one argument: write ";
+  expect_bad_input("--set integrator.name rk45",
+                   one_argument + "--set integrator.name=rk45, not --set integrator.name rk45");
+  expect_bad_input(config + " --set integrator.name rk45", one_argument + "--set integrator.name=rk45,");
+  expect_bad_input("--set integrator.rtol = 1e-7", one_argument + "--set integrator.rtol=1e-7, not --set "
+                   "integrator.rtol = 1e-7");
+  expect_bad_input("--set integrator.rtol= 1e-7", one_argument + "--set integrator.rtol=1e-7,");
+  expect_bad_input("--set integrator.rtol =1e-7", one_argument + "--set integrator.rtol=1e-7,");
+  expect_bad_input("--set=controller.epsilon 0.05", one_argument + "--set controller.epsilon=0.05, not "
+                   "--set=controller.epsilon 0.05");
+  expect_bad_input("--set controller.epsilon -0.5", one_argument + "--set controller.epsilon=-0.5,");
+  expect_bad_input("--set controller.c '[1, 2, 3, 4, 5, 6]'", one_argument + "--set 'controller.c=[1, 2, 3, 4, 5, 6]',");
+  // No value to join: the configuration file, or an option, follows.
+  expect_bad_input("--set integrator.name " + config,
+                   "--set takes KEY=VALUE: write --set integrator.name=VALUE, not --set integrator.name");
+  expect_bad_input("--set integrator.name", "--set takes KEY=VALUE: write --set integrator.name=VALUE");
+  expect_bad_input("--set rk45", "--set takes KEY=VALUE (e.g. --set integrator.name=rk45), not --set rk45");
+  // Written as one argument, each still runs.
+  EXPECT_EQ(run("--set integrator.name=rk45 --set 'integrator.rtol = 1e-7' --set=scenario.t_final=0.2 -q --out " +
+                out_file()).exit_code, 0);
+  EXPECT_EQ(read_string_attribute(out_file(), "/runs/run", "integrator.name"), "rk45");
+  EXPECT_EQ(read_double_attribute(out_file(), "/runs/run", "integrator.rtol"), 1e-7);
+}
+
 // ---- configuration, in process ----------------------------------------------
 
 TEST(Config, ShippedPaperTomlIsTheBuiltInDefault) {

@@ -20,7 +20,8 @@ def test_defaults_are_the_paper_file_and_every_cli_key():
     assert quadsim.Config() == paper
     code, out, _ = run_simulate("--list-keys")
     assert code == 0
-    cli_names = [line.split()[0] for line in out.splitlines()]
+    # a key's line starts with its name; a long type or default continues on indented lines
+    cli_names = [line.split()[0] for line in out.splitlines() if not line.startswith(" ")]
     keys = quadsim.list_keys()
     assert [k.name for k in keys] == cli_names
     assert len(keys) == len(cli_names) > 72  # the 72 keys of the fixed scenario and the components'
