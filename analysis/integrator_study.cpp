@@ -19,32 +19,45 @@ std::array<double, N> nan_array() {
   return a;
 }
 
+// "1.50000" -> "1.5", "2.000" -> "2".
+std::string without_trailing_zeros(std::string digits) {
+  if (digits.find('.') == std::string::npos) return digits;
+  digits.erase(digits.find_last_not_of('0') + 1);
+  if (digits.back() == '.') digits.pop_back();
+  return digits;
+}
+
 }  // namespace
 
-// "1e-05" -> "1e-5", "0.00025" stays: names of runs and table labels.
-std::string compact(double v) {
-  std::string s = fmt::format("{:g}", v);
+std::string scientific(double v) {
+  // Six significant digits as {:g} has them (atol = rtol * 1e-2 is 1.0000000000000002e-06
+  // for rtol 1e-4), the exponent without its '+' and leading zeros.
+  if (!std::isfinite(v)) return fmt::format("{}", v);
+  const std::string s = fmt::format("{:.5e}", v);
   const auto e = s.find('e');
-  if (e == std::string::npos) return s;
-  std::string mantissa = s.substr(0, e), exponent = s.substr(e + 1);
-  std::string sign;
-  if (!exponent.empty() && (exponent[0] == '-' || exponent[0] == '+')) {
-    if (exponent[0] == '-') sign = "-";
-    exponent.erase(0, 1);
-  }
+  std::string exponent = s.substr(e + 1), sign;
+  if (exponent[0] == '-') sign = "-";
+  exponent.erase(0, 1);
   exponent.erase(0, std::min(exponent.find_first_not_of('0'), exponent.size() - 1));
-  return mantissa + "e" + sign + exponent;
+  return without_trailing_zeros(s.substr(0, e)) + "e" + sign + exponent;
+}
+
+std::string decimal(double v) {
+  if (!std::isfinite(v) || v == 0.0) return fmt::format("{}", v);
+  // Six significant digits: as many decimals as the first digit's place needs.
+  const int first_digit = static_cast<int>(std::floor(std::log10(std::abs(v))));
+  return without_trailing_zeros(fmt::format("{:.{}f}", v, std::max(0, 5 - first_digit)));
 }
 
 std::string run_name(const Setting& s) {
   if (s.reference) return "reference";
-  if (!integrator_info(s.integrator).adaptive) return s.integrator + "_h" + compact(s.h);
-  return s.integrator + "_rtol" + compact(s.rtol);
+  if (!integrator_info(s.integrator).adaptive) return s.integrator + "_h" + decimal(s.h);
+  return s.integrator + "_rtol" + scientific(s.rtol);
 }
 
 std::string setting_label(const Setting& s) {
-  if (!integrator_info(s.integrator).adaptive) return "h " + compact(s.h);
-  return "rtol " + compact(s.rtol);
+  if (!integrator_info(s.integrator).adaptive) return "h " + decimal(s.h);
+  return "rtol " + scientific(s.rtol);
 }
 
 long event_count(const Summary& s) { return s.events_by_kind[0] + s.events_by_kind[1] + s.events_by_kind[2]; }

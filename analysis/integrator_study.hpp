@@ -35,9 +35,13 @@ struct Setting {
   bool reference = false;
 };
 
-// "1e-05" -> "1e-5", "0.00025" stays: names of runs and table labels.
-std::string compact(double v);
-// "reference", "rk4_h0.001", "cvode_bdf_rtol1e-6".
+// The numbers in names of runs and table labels, one notation for each quantity:
+// tolerances always in scientific notation, 1e-4 -> "1e-4", 2.5e-5 -> "2.5e-5"; steps
+// always in decimals, 1e-5 -> "0.00001", 0.00025 -> "0.00025"; six significant digits,
+// as {:g}.
+std::string scientific(double v);
+std::string decimal(double v);
+// "reference", "rk4_h0.001", "cvode_bdf_rtol1e-4", "cvode_bdf_rtol1e-6".
 std::string run_name(const Setting& s);
 // "h 0.001" or "rtol 1e-6".
 std::string setting_label(const Setting& s);

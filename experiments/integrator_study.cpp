@@ -111,14 +111,14 @@ void print_legend(const Summary& reference, bool event) {
   const auto& cw = reference.chattering_window;
   fmt::print(
       "\nerr ang pos / err rate: max over [{:g}, {:g}] s of |x - x_ref| in the angles and positions (rad, m) / in the "
-      "rates (rad/s, m/s),\n  against the reference (cvode_bdf, rtol {:g}, atol {:g}){}.\n"
+      "rates (rad/s, m/s),\n  against the reference (cvode_bdf, rtol {}, atol {}){}.\n"
       "rms|e| vs ref: RMS 3-D position tracking error over the whole run [0, {:g}] s, relative to the reference's "
       "({:.4e} m).\n"
       "TV U2: total variation of U2 per second (N/s) on [{:g}, {:g}] s, on the output grid and on every accepted "
       "step; HF U2: share of U2's\n  spectral energy above 5 Hz (grid); ZC S_x: zero crossings of S_x per second. "
       "Every U_k and S_j is in the HDF5 file (study.* attributes).\n"
       "adaptive runs: atol = rtol * {:g}.\n",
-      aw.t_a, aw.t_b, rs.rtol, rs.atol,
+      aw.t_a, aw.t_b, study::scientific(rs.rtol), study::scientific(rs.atol),
       event ? "; event mode: the ideal sign in Filippov sliding, reproducible over the whole run" : "",
       reference.tracking_window.t_b, reference.rms_position_error, cw.t_a, cw.t_b, kAtolPerRtol);
 }
@@ -293,7 +293,8 @@ int main(int argc, char** argv) {
     file_attrs.emplace_back("study.rk4_steps", rk4_steps);
     file_attrs.emplace_back("study.atol_per_rtol", kAtolPerRtol);
     file_attrs.emplace_back("study.reference",
-                            fmt::format("cvode_bdf rtol {:g} atol {:g}", ref_setting.rtol, ref_setting.atol));
+                            fmt::format("cvode_bdf rtol {} atol {}", study::scientific(ref_setting.rtol),
+                                        study::scientific(ref_setting.atol)));
     file_attrs.emplace_back("study.switching_mode", std::string(event ? "event" : "smooth"));
     file_attrs.emplace_back("study.verdict", conclusion.text);
     file_attrs.emplace_back("study.reference_outlier", static_cast<long>(conclusion.reference_outlier));

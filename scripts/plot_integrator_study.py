@@ -90,11 +90,27 @@ def setting(run):
     return run["h"] if run["integrator"] == "rk4" else run["rtol"]
 
 
+def scientific(value):
+    """1e-4 -> '1e-4', 2.5e-5 -> '2.5e-5': tolerances as the study names its runs (rk45_rtol1e-4)."""
+    mantissa, exponent = f"{value:.5e}".split("e")
+    if "." in mantissa:
+        mantissa = mantissa.rstrip("0").rstrip(".")
+    return f"{mantissa}e{int(exponent)}"
+
+
+def decimal(value):
+    """1e-5 -> '0.00001', 0.00025 -> '0.00025': steps as the study names its runs (rk4_h0.001)."""
+    if value == 0 or not np.isfinite(value):
+        return f"{value:g}"
+    text = f"{value:.{max(0, 5 - int(np.floor(np.log10(abs(value)))))}f}"
+    return text.rstrip("0").rstrip(".") if "." in text else text
+
+
 def sweep_label(name, runs):
-    """'rk45 (rtol 1e-04 .. 1e-10)': the integrator and the range of its finished settings."""
+    """'rk45 (rtol 1e-4 .. 1e-10)': the integrator and the range of its finished settings."""
     if name == "rk4":
-        return f"rk4 (h {runs[0]['h']:g} .. {runs[-1]['h']:g} s)"
-    return f"{name} (rtol {runs[0]['rtol']:.0e} .. {runs[-1]['rtol']:.0e})"
+        return f"rk4 (h {decimal(runs[0]['h'])} .. {decimal(runs[-1]['h'])} s)"
+    return f"{name} (rtol {scientific(runs[0]['rtol'])} .. {scientific(runs[-1]['rtol'])})"
 
 
 def ordered(by_integrator):
@@ -162,7 +178,7 @@ def label_settings(ax, group):
     if len(group) == 1 and group[0][0] == "rk4":
         hs = sorted({setting(r) for r in group[0][1]})
         ax.set_xticks(hs)
-        ax.set_xticklabels([f"{h:g}" for h in hs], rotation=30)
+        ax.set_xticklabels([decimal(h) for h in hs], rotation=30)
         ax.minorticks_off()
 
 

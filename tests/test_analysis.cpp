@@ -176,7 +176,19 @@ TEST(IntegratorStudy, RunNamesAndLabelsFollowTheRegistry) {
   EXPECT_EQ(study::run_name({"cvode_bdf", 1e-6, 1e-8, kNaN, false}), "cvode_bdf_rtol1e-6");
   EXPECT_EQ(study::run_name({"cvode_bdf", 1e-12, 1e-14, kNaN, true}), "reference");
   EXPECT_EQ(study::setting_label({"rk4", kNaN, kNaN, 1e-3, false}), "h 0.001");
-  EXPECT_EQ(study::compact(1e-05), "1e-5");
+  // One notation per quantity, whatever {:g} would pick for the value: tolerances in
+  // scientific notation (1e-4 was "0.0001" beside "1e-5"), steps in decimals.
+  EXPECT_EQ(study::run_name({"rk45", 1e-4, 1e-6, kNaN, false}), "rk45_rtol1e-4");
+  EXPECT_EQ(study::run_name({"rk45", 1e-5, 1e-7, kNaN, false}), "rk45_rtol1e-5");
+  EXPECT_EQ(study::run_name({"rk45", 2.5e-4, 2.5e-6, kNaN, false}), "rk45_rtol2.5e-4");
+  EXPECT_EQ(study::setting_label({"cvode_adams", 1e-10, 1e-12, kNaN, false}), "rtol 1e-10");
+  EXPECT_EQ(study::run_name({"rk4", kNaN, kNaN, 1e-5, false}), "rk4_h0.00001");
+  EXPECT_EQ(study::run_name({"rk4", kNaN, kNaN, 0.002, false}), "rk4_h0.002");
+  EXPECT_EQ(study::scientific(1e-4 * 1e-2), "1e-6");  // 1.0000000000000002e-06 as computed
+  EXPECT_EQ(study::scientific(1e-05), "1e-5");
+  EXPECT_EQ(study::scientific(1.0), "1e0");
+  EXPECT_EQ(study::decimal(0.00025), "0.00025");
+  EXPECT_EQ(study::decimal(2.0), "2");
   EXPECT_EQ(study::percent(0.015), "+1.5%");
   EXPECT_EQ(study::num(kNaN), "-");
 }
