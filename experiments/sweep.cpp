@@ -79,6 +79,15 @@ int main(int argc, char** argv) {
   app.add_flag("--resume", resume, "continue the sweep in --out, skipping the runs it holds (a new sweep if absent)");
   app.add_option("--csv", csv_path, "also write the summary table as CSV when the sweep is complete");
   add_common_options(app, common, kOverwrite | kQuiet, texts);
+#ifdef QUADSIM_WITH_MPI
+  // mpirun refuses root before it starts any rank: the binary cannot say it then.
+  app.footer(
+      "Across MPI ranks: mpirun -np N sweep SWEEP.toml --out FILE.h5 (docs/sweeps.md §5).\n"
+      "As root, Open MPI's mpirun also wants --allow-run-as-root (it refuses to start otherwise);\n"
+      "with more ranks than cores, --oversubscribe.");
+#else
+  app.footer("Built without MPI (CMake found none): the runs are shared among threads only (docs/sweeps.md §5).");
+#endif
 
 #ifdef QUADSIM_WITH_MPI
   // Only rank 0 reads the command line and the specification; the others get the

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 
 #include "quadsim/io/run_schema.hpp"
 #include "run_binary.hpp"
@@ -116,6 +117,24 @@ TEST_F(SweepMpiTest, BadSpecificationEndsEveryRankWithExitTwo) {
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 2) << text;
   EXPECT_NE(text.find("sweep.samples = 0"), std::string::npos) << text;
   EXPECT_FALSE(fs::exists(dir_ / "x.h5"));
+}
+
+// As root, Open MPI's mpirun refuses to start any rank without --allow-run-as-root: sweep
+// never runs to say so, and its --help names the option (docs/sweeps.md §1, §5).
+TEST_F(SweepMpiTest, HelpNamesWhatMpirunWantsAsRoot) {
+  const ProgramOutput help = run_binary("sweep", "--help");
+  EXPECT_EQ(help.exit_code, 0) << help.text;
+  EXPECT_NE(help.text.find("mpirun -np N sweep SWEEP.toml --out FILE.h5"), std::string::npos) << help.text;
+  EXPECT_NE(help.text.find("As root, Open MPI's mpirun also wants --allow-run-as-root"), std::string::npos)
+      << help.text;
+  const std::string version = output_of(std::string(QUADSIM_MPIEXEC) + " --version 2>&1");
+  if (::geteuid() != 0 || version.find("Open MPI") == std::string::npos || std::getenv("OMPI_ALLOW_RUN_AS_ROOT"))
+    return;  // the rule the help names is Open MPI's, for root
+  const ProgramOutput refused = run_shell(std::string(QUADSIM_MPIEXEC) + " " + QUADSIM_MPIEXEC_NUMPROC_FLAG + " 1 " +
+                                          QUADSIM_BIN_DIR + "/sweep --help");
+  EXPECT_NE(refused.exit_code, 0) << refused.text;
+  EXPECT_NE(refused.text.find("--allow-run-as-root"), std::string::npos) << refused.text;
+  EXPECT_EQ(refused.text.find("quadsim sweep"), std::string::npos) << "a rank ran: " << refused.text;
 }
 
 }  // namespace
