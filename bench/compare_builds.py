@@ -6,7 +6,9 @@ statistics that count work), so that a change meant to keep the results can show
     /usr/bin/python3 bench/compare_builds.py OLD_BIN_DIR NEW_BIN_DIR [--only NAME ...] [--keep DIR]
 
 Prints one line per configuration: "identical", or the datasets that differ with their
-largest absolute difference, and for event-mode runs whether the events (channel, kind)
+largest absolute difference (a coordinate of docs/results_format.md §8 that only the new
+build writes, such as the column names of a build that adds them, is not a difference:
+every dataset both files hold is compared), and for event-mode runs whether the events (channel, kind)
 are the same and how far their times moved. Exits 1 when a configuration differs.
 The configurations: the paper scenario's defaults with each integrator, event mode with
 each integrator, and ten more that cover every reaching law, actuator, the sampled
@@ -71,12 +73,27 @@ def datasets(group, prefix=""):
     return found
 
 
+def coordinates(group, prefix=""):
+    """The coordinates below a run group (docs/results_format.md §8): its dimension scales
+    and the datasets named by a `coordinates` attribute."""
+    found = set()
+    for key, item in group.items():
+        if isinstance(item, h5py.Dataset):
+            if item.attrs.get("CLASS") == b"DIMENSION_SCALE":
+                found.add(prefix + key)
+            found.update(prefix + name for name in str(item.attrs.get("coordinates", "")).split())
+        else:
+            found |= coordinates(item, prefix + key + "/")
+    return found
+
+
 def compare(old_path, new_path):
     differences = []
     with h5py.File(old_path, "r") as old, h5py.File(new_path, "r") as new:
         a, b = old["runs/run"], new["runs/run"]
         da, db = datasets(a), datasets(b)
-        for key in sorted(set(da) | set(db)):
+        added = coordinates(b) - set(da)  # metadata the old build does not write
+        for key in sorted((set(da) | set(db)) - added):
             if key not in da or key not in db:
                 differences.append(f"{key} only in {'new' if key in db else 'old'}")
                 continue

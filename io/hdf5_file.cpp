@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <signal.h>
 #include <hdf5.h>
+#include <H5DSpublic.h>  // dimension scales: the high-level library, hdf5_hl
 #include <stdio.h>
 #include <unistd.h>
 
@@ -430,6 +431,16 @@ struct ResultsFile::Impl {
     return id;
   }
 
+  // The dataset at dataset_path: the handle kept for appending when there is one, else
+  // the dataset opened below its (kept open) parent group, owned by `opened`.
+  hid_t dataset(const std::string& dataset_path, const std::string& where, DatasetHandle& opened) {
+    const auto found = appending.find(dataset_path);
+    if (found != appending.end()) return found->second.get();
+    const auto [parent, name] = parent_and_name(dataset_path);
+    opened = open_dataset(parent_group(parent), name, where);
+    return opened.get();
+  }
+
   std::string where(std::string_view object) const { return location(final_path, object); }
 
   void require_open(std::string_view operation) const {
@@ -641,6 +652,36 @@ void ResultsFile::append(const std::string& dataset_path, const std::vector<std:
   pointers.reserve(values.size());
   for (const std::string& text : values) pointers.push_back(text.c_str());
   append_rows(impl_->appendable(dataset_path, where), where, impl_->utf8_type(), pointers.data(), pointers.size());
+}
+
+void ResultsFile::make_dimension_scale(const std::string& dataset_path) {
+  impl_->require_open("make_dimension_scale");
+  silence_hdf5_errors();
+  const std::string where = impl_->where(dataset_path);
+  const std::string name = parent_and_name(dataset_path).second;
+  DatasetHandle opened;
+  const hid_t dataset = impl_->dataset(dataset_path, where, opened);
+  check_status(H5DSset_scale(dataset, name.c_str()), "H5DSset_scale", where);
+}
+
+void ResultsFile::attach_dimension_scales(const std::string& dataset_path,
+                                          const std::vector<std::string>& scale_paths) {
+  impl_->require_open("attach_dimension_scales");
+  silence_hdf5_errors();
+  const std::string where = impl_->where(dataset_path);
+  DatasetHandle opened;
+  const hid_t dataset = impl_->dataset(dataset_path, where, opened);
+  const std::size_t rank = dataset_dims(dataset, where).size();
+  if (scale_paths.size() != rank)
+    throw ResultsFileError(fmt::format("dataset {} has {} dimensions: {} scales given, expected one per dimension",
+                                       where, rank, scale_paths.size()));
+  for (std::size_t axis = 0; axis < rank; ++axis) {
+    const std::string scale_where = impl_->where(scale_paths[axis]);
+    DatasetHandle scale_opened;
+    const hid_t scale = impl_->dataset(scale_paths[axis], scale_where, scale_opened);
+    check_status(H5DSattach_scale(dataset, scale, static_cast<unsigned>(axis)), "H5DSattach_scale",
+                 fmt::format("{} (axis {}, scale {})", where, axis, scale_paths[axis]));
+  }
 }
 
 void ResultsFile::flush() {

@@ -112,6 +112,14 @@ class ResultsFile {
   // Writes what the library buffers to the file (H5Fflush).
   void flush();
 
+  // Dimension scales (HDF5's H5DS, the convention of netCDF-4 that xarray's h5netcdf
+  // engine reads; docs/results_format.md §8). make_dimension_scale: an existing 1-D
+  // dataset becomes the scale of the dimension named after it (its last path component).
+  // attach_dimension_scales: scale_paths[i] (a scale) labels axis i of the dataset, one
+  // per axis.
+  void make_dimension_scale(const std::string& dataset_path);
+  void attach_dimension_scales(const std::string& dataset_path, const std::vector<std::string>& scale_paths);
+
   // For tools whose results are tables (ivp_testset): the group at group_path (e.g.
   // "/problems/hires/cvode_bdf"; parents are created, the group itself must be new)
   // with one 1-D dataset per column and the given group attributes.

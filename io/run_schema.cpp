@@ -32,8 +32,15 @@ std::string codes_text(auto names) {
   return text;
 }
 
+Table layout_of(std::vector<std::string> columns, std::vector<std::string> units) {
+  Table table;
+  table.columns = std::move(columns);
+  table.units = std::move(units);
+  return table;
+}
+
 const Attributes& time_attributes() {
-  static const Attributes attributes = {{"columns", std::string("t")}, {"units", std::string("s")}};
+  static const Attributes attributes = table_attributes(time_columns(), "t");
   return attributes;
 }
 
@@ -113,6 +120,25 @@ void check_run_name(const std::string& run_name) {
                   : fmt::format("of {} bytes with {}", run_name.size(), control ? "a control character" : "bytes that are not UTF-8")));
 }
 
+const Table& time_columns() {
+  static const Table table = layout_of({"t"}, {"s"});
+  return table;
+}
+
+const Table& event_columns() {
+  static const Table table = layout_of({"time", "channel", "kind"}, {"s", "", ""});
+  return table;
+}
+
+const Attributes& event_code_attributes() {
+  static const Attributes attributes = {{"kind_codes", codes_text(kEventKindNames)},
+                                        {"channel_codes", codes_text(kChannelNames)}};
+  return attributes;
+}
+
+std::string column_dimension(const std::string& table) { return table + "_column"; }
+std::string unit_coordinate(const std::string& table) { return table + "_unit"; }
+
 RunStreamWriter::RunStreamWriter(ResultsFile& file, std::string run_name, bool with_steps, bool write_events)
     : file_(file), group_("/runs/" + run_name), with_steps_(with_steps), write_events_(write_events) {
   check_run_name(run_name);
@@ -120,36 +146,51 @@ RunStreamWriter::RunStreamWriter(ResultsFile& file, std::string run_name, bool w
     throw ResultsFileError(fmt::format("run '{}' already exists in {}:{}", run_name, file.final_path().string(), group_));
 }
 
+// docs/results_format.md §8: the time datasets are the scales of the rows, each table's
+// column names the scale of its columns; its units a coordinate along them, named in
+// its `coordinates` attribute (the CF convention by which xarray makes it one).
+void RunStreamWriter::create_table(const std::string& group, const std::string& name, const Table& table,
+                                   const std::string& rows, const Attributes& more) {
+  const std::string path = group + "/" + name, columns = group + "/" + column_dimension(name);
+  Attributes attributes = table_attributes(table, fmt::format("{}:{}", file_.final_path().string(), path));
+  attributes.insert(attributes.end(), more.begin(), more.end());
+  file_.write_column(columns, table.columns);
+  file_.make_dimension_scale(columns);
+  if (!table.units.empty()) {
+    const std::string units = group + "/" + unit_coordinate(name);
+    file_.write_column(units, table.units);
+    file_.attach_dimension_scales(units, {columns});
+    attributes.emplace_back("coordinates", unit_coordinate(name));
+  }
+  file_.create_appendable(path, ResultsFile::ElementType::kDouble, table.cols(), attributes, kChunkRows);
+  file_.attach_dimension_scales(path, {rows, columns});
+}
+
 void RunStreamWriter::begin(const RunResult& layout) {
   file_.create_group(group_);
-  const auto where = [&](const std::string& path) { return fmt::format("{}:{}", file_.final_path().string(), path); };
   using Type = ResultsFile::ElementType;
-  file_.create_appendable(group_ + "/t", Type::kDouble, 0, time_attributes(), kChunkRows);
-  for (const auto& [name, table] : {std::pair<const char*, const Table*>{"state", &layout.state},
-                                    {"aux_state", &layout.aux_state}, {"control", &layout.control},
-                                    {"surface", &layout.surface}, {"gain", &layout.gain},
-                                    {"reference", &layout.reference}}) {
-    const std::string path = group_ + "/" + name;
-    file_.create_appendable(path, Type::kDouble, table->cols(), table_attributes(*table, where(path)), kChunkRows);
-    grid_tables_.emplace_back(path, table->cols());
+  const std::string t = group_ + "/t";
+  file_.create_appendable(t, Type::kDouble, 0, time_attributes(), kChunkRows);
+  file_.make_dimension_scale(t);
+  for (const auto& [name, table] : kGridTables) {
+    create_table(group_, name, layout.*table, t);
+    grid_tables_.emplace_back(group_ + "/" + name, (layout.*table).cols());
   }
-  if (write_events_)
-    file_.create_appendable(group_ + "/events", Type::kDouble, 3,
-                            {{"columns", std::string("time,channel,kind")},
-                             {"units", std::string("s,,")},
-                             {"kind_codes", codes_text(kEventKindNames)},
-                             {"channel_codes", codes_text(kChannelNames)}},
-                            kChunkRows);
+  if (write_events_) {
+    const std::string rows = group_ + "/" + kEventDimension;
+    file_.create_appendable(rows, Type::kInteger, 0, {}, kChunkRows);
+    file_.make_dimension_scale(rows);
+    create_table(group_, "events", event_columns(), rows, event_code_attributes());
+  }
   if (with_steps_) {
-    file_.create_group(group_ + "/steps");
-    file_.create_appendable(group_ + "/steps/t", Type::kDouble, 0, time_attributes(), kChunkRows);
-    for (const auto& [name, table] : {std::pair<const char*, const Table*>{"control", &layout.step_control},
-                                      {"surface", &layout.step_surface},
-                                      {"surface_rate", &layout.step_surface_rate}}) {
-      if (table->cols() == 0) continue;  // surface_rate: absent from files written before it
-      const std::string path = group_ + "/steps/" + name;
-      file_.create_appendable(path, Type::kDouble, table->cols(), table_attributes(*table, where(path)), kChunkRows);
-      step_tables_.emplace_back(path, table->cols());
+    const std::string steps = group_ + "/steps", step_t = steps + "/t";
+    file_.create_group(steps);
+    file_.create_appendable(step_t, Type::kDouble, 0, time_attributes(), kChunkRows);
+    file_.make_dimension_scale(step_t);
+    for (const auto& [name, table] : kStepTables) {
+      if ((layout.*table).cols() == 0) continue;  // surface_rate: absent from files written before it
+      create_table(steps, name, layout.*table, step_t);
+      step_tables_.emplace_back(steps + "/" + name, (layout.*table).cols());
     }
   }
 }
@@ -157,10 +198,10 @@ void RunStreamWriter::begin(const RunResult& layout) {
 void RunStreamWriter::append(const RunResult& chunk) {
   const auto where = [&](const std::string& path) { return fmt::format("{}:{}", file_.final_path().string(), path); };
   const std::size_t n = chunk.t.size();
-  const Table* grid[] = {&chunk.state, &chunk.aux_state, &chunk.control, &chunk.surface, &chunk.gain, &chunk.reference};
-  for (std::size_t k = 0; k < grid_tables_.size(); ++k) check_rows(*grid[k], n, where(grid_tables_[k].first));
+  const auto grid = [&](std::size_t k) -> const Table& { return chunk.*kGridTables[k].table; };
+  for (std::size_t k = 0; k < grid_tables_.size(); ++k) check_rows(grid(k), n, where(grid_tables_[k].first));
   file_.append(group_ + "/t", chunk.t);
-  for (std::size_t k = 0; k < grid_tables_.size(); ++k) file_.append(grid_tables_[k].first, grid[k]->data);
+  for (std::size_t k = 0; k < grid_tables_.size(); ++k) file_.append(grid_tables_[k].first, grid(k).data);
   if (n > 0) {
     if (grid_rows_ == 0) first_t_ = chunk.t.front();
     last_t_ = chunk.t.back();
@@ -169,10 +210,11 @@ void RunStreamWriter::append(const RunResult& chunk) {
   if (!chunk.step_t.empty()) {
     if (!with_steps_) throw ResultsFileError(fmt::format("{}: accepted steps, but no steps group", where(group_)));
     const std::size_t m = chunk.step_t.size();
-    const Table* steps[] = {&chunk.step_control, &chunk.step_surface, &chunk.step_surface_rate};
-    for (std::size_t k = 0; k < step_tables_.size(); ++k) check_rows(*steps[k], m, where(step_tables_[k].first));
+    // step_tables_ leaves out only the last, surface_rate, when it is absent.
+    const auto steps = [&](std::size_t k) -> const Table& { return chunk.*kStepTables[k].table; };
+    for (std::size_t k = 0; k < step_tables_.size(); ++k) check_rows(steps(k), m, where(step_tables_[k].first));
     file_.append(group_ + "/steps/t", chunk.step_t);
-    for (std::size_t k = 0; k < step_tables_.size(); ++k) file_.append(step_tables_[k].first, steps[k]->data);
+    for (std::size_t k = 0; k < step_tables_.size(); ++k) file_.append(step_tables_[k].first, steps(k).data);
     step_rows_ += m;
   }
   if (write_events_ && !chunk.events.empty()) {
@@ -184,6 +226,10 @@ void RunStreamWriter::append(const RunResult& chunk) {
       rows.push_back(static_cast<double>(static_cast<int>(e.kind)));
     }
     file_.append(group_ + "/events", rows);
+    std::vector<long> index(chunk.events.size());
+    for (std::size_t i = 0; i < index.size(); ++i) index[i] = static_cast<long>(event_rows_ + i);
+    file_.append(group_ + "/" + kEventDimension, std::span<const long>(index));
+    event_rows_ += index.size();
   }
 }
 

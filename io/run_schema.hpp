@@ -10,6 +10,35 @@
 
 namespace quadsim {
 
+// The tables of a run group by dataset name (docs/results_format.md §2): on the output
+// grid (rows: `t`) and on the accepted steps (under `steps/`, rows: `steps/t`).
+struct RunTableField {
+  const char* name;
+  Table RunResult::*table;
+};
+inline constexpr RunTableField kGridTables[] = {{"state", &RunResult::state},     {"aux_state", &RunResult::aux_state},
+                                                {"control", &RunResult::control}, {"surface", &RunResult::surface},
+                                                {"gain", &RunResult::gain},       {"reference", &RunResult::reference}};
+inline constexpr RunTableField kStepTables[] = {{"control", &RunResult::step_control},
+                                                {"surface", &RunResult::step_surface},
+                                                {"surface_rate", &RunResult::step_surface_rate}};
+
+// The columns and units of the datasets that are no Table of a RunResult: `t` and
+// `steps/t` (t, s), and `events` (time, channel, kind; s and no unit for the codes).
+// The Tables carry their own (engine/simulation.cpp records them with their units).
+const Table& time_columns();
+const Table& event_columns();
+// The other attributes of `events`: kind_codes and channel_codes (docs/results_format.md §3).
+const Attributes& event_code_attributes();
+
+// The coordinates of a table's dataset NAME (docs/results_format.md §8): the dimension
+// of its columns, NAME_column (a dimension scale holding the column names), and
+// NAME_unit (the unit of each column, along NAME_column; written when the table has
+// units). The rows of `events` are the dimension `event` (the row index).
+std::string column_dimension(const std::string& table);
+std::string unit_coordinate(const std::string& table);
+inline constexpr const char* kEventDimension = "event";
+
 // Writes group /runs/<run_name> (throws if it exists or the name contains '/').
 // Run-group attributes: run_attributes, then `status` (text), `status_code`,
 // `t_reached` and every IntegratorStats field under its member name (these replace
@@ -46,10 +75,16 @@ class RunStreamWriter final : public RunSink {
   double last_t() const { return last_t_; }
 
  private:
+  // The appendable dataset group/name of a table's rows (attributes: its columns and
+  // units, then `more`) with its coordinates (its column scale, its units), its rows
+  // labelled by the scale `rows`.
+  void create_table(const std::string& group, const std::string& name, const Table& table, const std::string& rows,
+                    const Attributes& more = {});
+
   ResultsFile& file_;
   std::string group_;
   bool with_steps_, write_events_;
-  std::size_t grid_rows_ = 0, step_rows_ = 0;
+  std::size_t grid_rows_ = 0, step_rows_ = 0, event_rows_ = 0;
   double first_t_ = 0.0, last_t_ = 0.0;
   std::vector<std::pair<std::string, std::size_t>> grid_tables_, step_tables_;  // path, columns
 };

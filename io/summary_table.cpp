@@ -507,6 +507,12 @@ std::size_t write_summary_table(ResultsFile& file, const SummarySchema& schema, 
         file.append(path, std::span<const double>(sorted));
       }
     }
+    // The rows' dimension is `index` (docs/results_format.md §8): xarray opens /sweep as
+    // one variable per column along it.
+    if (&col == &schema.front())
+      file.make_dimension_scale(path);
+    else
+      file.attach_dimension_scales(path, {"/sweep/" + schema.front().name});
   }
   return order.size();
 }

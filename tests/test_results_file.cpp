@@ -160,9 +160,17 @@ TEST_F(ResultsFileTest, DatasetNamesShapesAndColumnsFollowSpec9) {
   EXPECT_EQ(read_group_members(path(), "/"), std::vector<std::string>{"runs"});
   EXPECT_EQ(read_group_members(path(), "/runs"), std::vector<std::string>{"rk45"});
   const std::string g = "/runs/rk45";
-  EXPECT_EQ(read_group_members(path(), g), (std::vector<std::string>{"aux_state", "control", "events", "gain",
-                                                                     "reference", "state", "steps", "surface", "t"}));
-  EXPECT_EQ(read_group_members(path(), g + "/steps"), (std::vector<std::string>{"control", "surface", "t"}));
+  // With the coordinates of docs/results_format.md §8: each table's column names
+  // (NAME_column) and, where it has units, their units (NAME_unit); `event`, the events'
+  // row index. (aux_state and gain have no units in this run.)
+  EXPECT_EQ(read_group_members(path(), g),
+            (std::vector<std::string>{"aux_state", "aux_state_column", "control", "control_column", "control_unit",
+                                      "event", "events", "events_column", "events_unit", "gain", "gain_column",
+                                      "reference", "reference_column", "reference_unit", "state", "state_column",
+                                      "state_unit", "steps", "surface", "surface_column", "surface_unit", "t"}));
+  EXPECT_EQ(read_group_members(path(), g + "/steps"),
+            (std::vector<std::string>{"control", "control_column", "control_unit", "surface", "surface_column",
+                                      "surface_unit", "t"}));
 
   using Shape = std::vector<std::size_t>;
   EXPECT_EQ(read_dataset_shape(path(), g + "/t"), Shape{101});
@@ -194,6 +202,39 @@ TEST_F(ResultsFileTest, DatasetNamesShapesAndColumnsFollowSpec9) {
   EXPECT_EQ(read_string_attribute(path(), g + "/events", "kind_codes"), "0=cross,1=enter_sliding,2=leave_sliding");
   EXPECT_EQ(read_string_attribute(path(), g + "/events", "channel_codes"), "0=phi,1=theta,2=psi,3=x,4=y,5=z");
   EXPECT_EQ(read_string_attribute(path(), g + "/steps/control", "columns"), "U1,U2,U3,U4");
+}
+
+// docs/results_format.md §8: the rows of every table are labelled by the dimension scale
+// t (steps/t under steps/, event for events), its columns by the scale NAME_column
+// holding the column names, and their units are the coordinate NAME_unit, named in the
+// table's `coordinates` attribute. (Opened with xarray: tests/python/test_xarray.py.)
+TEST_F(ResultsFileTest, CoordinatesNameTheRowsTheColumnsAndTheirUnits) {
+  const RunResult run = write_standard_file();
+  const Hdf5Reader file(path());
+  const std::string g = "/runs/rk45";
+  for (const std::string scale : {"t", "state_column", "events_column", "event", "steps/t", "steps/control_column"}) {
+    EXPECT_EQ(file.string_attribute(g + "/" + scale, "CLASS"), "DIMENSION_SCALE") << scale;
+    EXPECT_EQ(file.string_attribute(g + "/" + scale, "NAME"), scale.substr(scale.rfind('/') + 1)) << scale;
+  }
+  for (const std::string table : {"state", "control", "surface", "reference"}) {
+    EXPECT_EQ(file.string_attribute(g + "/" + table, "coordinates"), table + "_unit") << table;
+    EXPECT_FALSE(file.has_attribute(g + "/" + table + "_unit", "CLASS")) << table;  // a coordinate, no dimension
+  }
+  EXPECT_EQ(file.strings(g + "/state_column"), run.state.columns);
+  EXPECT_EQ(file.strings(g + "/state_unit"), run.state.units);
+  EXPECT_EQ(file.strings(g + "/control_unit"), (std::vector<std::string>{"N", "N", "N", "N m"}));
+  EXPECT_EQ(file.strings(g + "/aux_state_column"), run.aux_state.columns);
+  EXPECT_FALSE(file.exists(g + "/aux_state_unit"));  // no units given: none written
+  EXPECT_FALSE(file.has_attribute(g + "/aux_state", "coordinates"));
+  EXPECT_EQ(file.strings(g + "/events_column"), (std::vector<std::string>{"time", "channel", "kind"}));
+  EXPECT_EQ(file.strings(g + "/events_unit"), (std::vector<std::string>{"s", "", ""}));
+  EXPECT_EQ(file.longs(g + "/event"), (std::vector<long>{0, 1, 2}));
+  EXPECT_EQ(file.strings(g + "/steps/surface_column"), run.surface.columns);
+  EXPECT_EQ(file.strings(g + "/steps/surface_unit"), run.surface.units);
+  EXPECT_EQ(file.string_attribute(g + "/steps/surface", "coordinates"), "surface_unit");
+  // The attributes readers had before are all there, with their values.
+  EXPECT_EQ(file.string_attribute(g + "/events", "units"), "s,,");
+  EXPECT_EQ(file.string_attribute(g + "/t", "units"), "s");
 }
 
 TEST_F(ResultsFileTest, RunAttributesCarryConfigurationStatusAndStatistics) {
@@ -249,7 +290,10 @@ TEST_F(ResultsFileTest, EventsDatasetOnlyWhenRequested) {
     file.commit();
   }
   EXPECT_EQ(read_group_members(path(), "/runs/smooth"),
-            (std::vector<std::string>{"aux_state", "control", "gain", "reference", "state", "surface", "t"}));
+            (std::vector<std::string>{"aux_state", "aux_state_column", "control", "control_column", "control_unit",
+                                      "gain", "gain_column", "reference", "reference_column", "reference_unit",
+                                      "state", "state_column", "state_unit", "surface", "surface_column",
+                                      "surface_unit", "t"}));
   EXPECT_EQ(read_dataset_shape(path(), "/runs/event_mode_without_events/events"), (std::vector<std::size_t>{0, 3}));
   EXPECT_EQ(read_string_attribute(path(), "/runs/event_mode_without_events/events", "columns"), "time,channel,kind");
   EXPECT_TRUE(read_run(path(), "event_mode_without_events").events.empty());

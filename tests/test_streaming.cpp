@@ -53,6 +53,17 @@ class StreamingTest : public TempFolderTest {
     EXPECT_GT(a.step_t.size(), whole.t.size());  // more accepted steps than samples: many chunks
     // The attributes computed from the kept window (metrics) are those of the whole run.
     const Hdf5Reader fa(batch_path), fb(stream_path);
+    // The coordinates (docs/results_format.md §8) too; the events' row index counts on
+    // across the appends.
+    for (const std::string name : {"state_column", "state_unit", "aux_state_unit", "steps/surface_rate_column",
+                                   "steps/surface_rate_unit"})
+      EXPECT_EQ(fa.strings("/runs/run/" + name), fb.strings("/runs/run/" + name)) << name;
+    if (event) {
+      const std::vector<long> index = fb.longs("/runs/run/event");
+      ASSERT_EQ(index.size(), a.events.size());
+      for (std::size_t i = 0; i < index.size(); ++i) EXPECT_EQ(index[i], static_cast<long>(i));
+      EXPECT_GT(index.size(), 0u);
+    }
     // Every registered metric, the whole-run peaks among them (taken before the sink takes
     // the rows away).
     int compared = 0;

@@ -1,6 +1,7 @@
 #include "quadsim/bench/bare_hdf5/bare_hdf5_writer.hpp"
 
 #include <hdf5.h>
+#include <H5DSpublic.h>
 
 #include <cstdio>
 #include <stdexcept>
@@ -101,12 +102,37 @@ void BareHdf5Writer::begin(const RunResult& layout) {
     cols_.push_back(cols);
     write_attributes(dataset, attributes, string_type_, scalar_);
   };
-  create("t", 0, {{"columns", std::string("t")}, {"units", std::string("s")}});
-  for (const auto& [name, table] : {std::pair<const char*, const Table*>{"state", &layout.state},
-                                    {"aux_state", &layout.aux_state}, {"control", &layout.control},
-                                    {"surface", &layout.surface}, {"gain", &layout.gain},
-                                    {"reference", &layout.reference}})
-    create(name, table->cols(), table_attributes(*table, name));
+  // The coordinates of docs/results_format.md §8: a 1-D string dataset (contiguous).
+  const auto strings = [&](const std::string& name, const std::vector<std::string>& values) {
+    const hsize_t n = values.size();
+    const hid_t space = checked(H5Screate_simple(1, &n, nullptr), "H5Screate_simple");
+    const hid_t dataset = H5Dcreate2(run_, name.c_str(), string_type_, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    H5Sclose(space);
+    checked(dataset, "H5Dcreate2");
+    std::vector<const char*> text;
+    for (const std::string& v : values) text.push_back(v.c_str());
+    if (n > 0) checked(H5Dwrite(dataset, string_type_, H5S_ALL, H5S_ALL, H5P_DEFAULT, text.data()), "H5Dwrite");
+    return dataset;
+  };
+  create("t", 0, table_attributes(time_columns(), "t"));
+  checked(H5DSset_scale(datasets_[0], "t"), "H5DSset_scale");
+  for (const auto& [name, table] : kGridTables) {
+    const Table& columns = layout.*table;
+    const std::string column_name = column_dimension(name);
+    const hid_t column = strings(column_name, columns.columns);
+    checked(H5DSset_scale(column, column_name.c_str()), "H5DSset_scale");
+    Attributes attributes = table_attributes(columns, name);
+    if (!columns.units.empty()) {
+      const hid_t units = strings(unit_coordinate(name), columns.units);
+      checked(H5DSattach_scale(units, column, 0), "H5DSattach_scale");
+      H5Dclose(units);
+      attributes.emplace_back("coordinates", unit_coordinate(name));
+    }
+    create(name, columns.cols(), attributes);
+    checked(H5DSattach_scale(datasets_.back(), datasets_[0], 0), "H5DSattach_scale");
+    checked(H5DSattach_scale(datasets_.back(), column, 1), "H5DSattach_scale");
+    H5Dclose(column);
+  }
   H5Pclose(dapl);
   H5Pclose(dcpl);
 }

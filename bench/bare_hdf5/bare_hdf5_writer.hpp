@@ -20,7 +20,8 @@ namespace quadsim::bench {
 
 // A RunSink: begin creates the file under a hidden temporary name next to `final_path`,
 // with `file_attributes` on its root, the group /runs/<run_name> and the seven grid
-// datasets (extendible, chunks of 1024 rows, no fill value, no chunk cache); append
+// datasets (extendible, chunks of 1024 rows, no fill value, no chunk cache) with their
+// coordinates and dimension scales (docs/results_format.md §8); append
 // extends them by each chunk; finish writes the run group's attributes, closes
 // everything and renames the file onto final_path. Grid rows only (no events dataset,
 // no steps group): `simulate`'s smooth-mode file. Throws std::runtime_error naming the

@@ -4,6 +4,7 @@
 // bit for bit, from the same streamed run.
 #include <gtest/gtest.h>
 #include <hdf5.h>
+#include <H5DSpublic.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -52,10 +53,66 @@ struct ObjectRecord {
   std::map<std::string, std::string> attributes;
   std::vector<hsize_t> dims, chunk;
   std::vector<double> values;
+  std::vector<std::string> strings;  // a string dataset's values
   int fill_time = -1;
 };
 
+// The name of the object an object reference points to, from `object`'s file.
+std::string referenced_name(hid_t object, const hobj_ref_t& reference) {
+  const hid_t target = H5Rdereference2(object, H5P_DEFAULT, H5R_OBJECT, &reference);
+  char name[256] = "";
+  H5Iget_name(target, name, sizeof name);
+  H5Oclose(target);
+  return name;
+}
+
+// The dimension scales' attributes hold object references, file addresses that two files
+// need not share: they are compared as the names they point to. DIMENSION_LIST (on a
+// dataset): the scales attached to each axis; REFERENCE_LIST (on a scale): the datasets
+// and axes it is attached to.
+herr_t collect_scale_name(hid_t, unsigned, hid_t scale, void* out) {
+  char name[256] = "";
+  H5Iget_name(scale, name, sizeof name);
+  *static_cast<std::string*>(out) += std::string(name) + ";";
+  return 0;
+}
+
+std::string references_text(hid_t object, const char* name) {
+  std::string text;
+  if (std::strcmp(name, "DIMENSION_LIST") == 0) {
+    const hid_t space = H5Dget_space(object);
+    const int rank = H5Sget_simple_extent_ndims(space);
+    H5Sclose(space);
+    for (int axis = 0; axis < rank; ++axis) {
+      text += "axis " + std::to_string(axis) + ": ";
+      H5DSiterate_scales(object, static_cast<unsigned>(axis), nullptr, collect_scale_name, &text);
+    }
+    return text;
+  }
+  struct Entry {
+    hobj_ref_t dataset;
+    int axis;
+  };
+  const hid_t attribute = H5Aopen(object, name, H5P_DEFAULT);
+  const hid_t space = H5Aget_space(attribute);
+  std::vector<Entry> entries(static_cast<std::size_t>(H5Sget_simple_extent_npoints(space)));
+  const hid_t type = H5Tcreate(H5T_COMPOUND, sizeof(Entry));
+  H5Tinsert(type, "dataset", HOFFSET(Entry, dataset), H5T_STD_REF_OBJ);
+  H5Tinsert(type, "dimension", HOFFSET(Entry, axis), H5T_NATIVE_INT);
+  EXPECT_GE(H5Aread(attribute, type, entries.data()), 0) << name;
+  std::vector<std::string> names;
+  for (const Entry& e : entries) names.push_back(referenced_name(object, e.dataset) + " axis " + std::to_string(e.axis));
+  std::sort(names.begin(), names.end());
+  for (const std::string& n : names) text += n + ";";
+  H5Tclose(type);
+  H5Sclose(space);
+  H5Aclose(attribute);
+  return text;
+}
+
 std::string attribute_text(hid_t object, const char* name) {
+  if (std::strcmp(name, "DIMENSION_LIST") == 0 || std::strcmp(name, "REFERENCE_LIST") == 0)
+    return references_text(object, name);
   const hid_t attribute = H5Aopen(object, name, H5P_DEFAULT);
   const hid_t type = H5Aget_type(attribute);
   const hid_t space = H5Aget_space(attribute);
@@ -63,8 +120,11 @@ std::string attribute_text(hid_t object, const char* name) {
   const hssize_t n = space_class == H5S_NULL ? 0 : H5Sget_simple_extent_npoints(space);
   std::string text = "class " + std::to_string(H5Tget_class(type)) + " size " + std::to_string(H5Tget_size(type)) +
                      " space " + std::to_string(space_class) + " n " + std::to_string(n) + ":";
-  if (H5Tget_class(type) == H5T_STRING) {
-    EXPECT_GT(H5Tis_variable_str(type), 0) << name;
+  if (H5Tget_class(type) == H5T_STRING && H5Tis_variable_str(type) <= 0) {  // a scale's CLASS and NAME (H5DS's)
+    std::vector<char> bytes(H5Tget_size(type));
+    H5Aread(attribute, type, bytes.data());
+    text += std::string(bytes.begin(), bytes.end());
+  } else if (H5Tget_class(type) == H5T_STRING) {
     EXPECT_EQ(H5Tget_cset(type), H5T_CSET_UTF8) << name;
     char* value = nullptr;
     H5Aread(attribute, type, &value);
@@ -98,8 +158,21 @@ herr_t collect_object(hid_t root, const char* name, const H5O_info_t* info, void
     H5Sget_simple_extent_dims(space, record.dims.data(), nullptr);
     hsize_t count = 1;
     for (const hsize_t d : record.dims) count *= d;
-    record.values.resize(count);
-    if (count > 0) H5Dread(object, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, record.values.data());
+    const hid_t type = H5Dget_type(object);
+    if (H5Tget_class(type) == H5T_STRING) {
+      EXPECT_GT(H5Tis_variable_str(type), 0) << name;
+      EXPECT_EQ(H5Tget_cset(type), H5T_CSET_UTF8) << name;
+      std::vector<char*> text(count, nullptr);
+      if (count > 0) H5Dread(object, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, text.data());
+      for (char* t : text) {
+        record.strings.emplace_back(t != nullptr ? t : "(null)");
+        H5free_memory(t);
+      }
+    } else {
+      record.values.resize(count);
+      if (count > 0) H5Dread(object, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, record.values.data());
+    }
+    H5Tclose(type);
     const hid_t dcpl = H5Dget_create_plist(object);
     record.chunk.resize(record.dims.size());
     if (H5Pget_layout(dcpl) == H5D_CHUNKED) H5Pget_chunk(dcpl, static_cast<int>(record.chunk.size()), record.chunk.data());
@@ -150,7 +223,12 @@ TEST(BareHdf5Writer, WritesTheFileOfTheEnginesRunStreamWriter) {
   ASSERT_EQ(expected.size(), actual.size());
   EXPECT_EQ(expected.at("runs/run").attributes.size(), group_attributes.size());
   EXPECT_GT(group_attributes.size(), 100u);  // configuration, metrics, status, statistics (docs/results_format.md §4)
-  EXPECT_EQ(expected.at("runs/run/state").attributes.size(), 2u);  // columns, units
+  // columns, units, coordinates (its units' coordinate) and DIMENSION_LIST (t, state_column)
+  EXPECT_EQ(expected.at("runs/run/state").attributes.size(), 4u);
+  EXPECT_EQ(expected.at("runs/run/state").attributes.at("DIMENSION_LIST"),
+            "axis 0: /runs/run/t;axis 1: /runs/run/state_column;");
+  EXPECT_EQ(expected.at("runs/run/state_column").strings.size(), 12u);
+  EXPECT_EQ(expected.at("runs/run/state_unit").strings.at(6), "m");  // x
   EXPECT_EQ(expected.at("runs/run/state").dims, (std::vector<hsize_t>{2001, 12}));
   for (const auto& [name, want] : expected) {
     ASSERT_TRUE(actual.contains(name)) << name;
@@ -160,6 +238,7 @@ TEST(BareHdf5Writer, WritesTheFileOfTheEnginesRunStreamWriter) {
     EXPECT_EQ(got.dims, want.dims) << name;
     EXPECT_EQ(got.chunk, want.chunk) << name;
     EXPECT_EQ(got.fill_time, want.fill_time) << name;
+    EXPECT_EQ(got.strings, want.strings) << name;
     ASSERT_EQ(got.values.size(), want.values.size()) << name;
     EXPECT_EQ(std::memcmp(got.values.data(), want.values.data(), want.values.size() * sizeof(double)), 0) << name;
   }

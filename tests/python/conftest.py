@@ -49,9 +49,19 @@ def assert_attrs_equal(a, b, skip=()):
             assert va == vb or (va != va and vb != vb), (k, va, vb)
 
 
+# The dimension scales' attributes hold object references (file addresses): compared
+# through the names of the scales each axis has (h5py's Dataset.dims).
+REFERENCES = ("DIMENSION_LIST", "REFERENCE_LIST")
+
+
+def scale_names(dataset, group):
+    """Per axis, the scales attached to it, by their paths relative to group."""
+    return [[s.name[len(group.name) + 1:] for s in axis.values()] for axis in dataset.dims]
+
+
 def assert_same_run(path_a, path_b, run_a="run", run_b="run"):
     """Every dataset of the two runs equal bit for bit (dtype, shape, bytes, dataset
-    attributes); the run attributes equal but for the wall time."""
+    attributes, the scales of its axes); the run attributes equal but for the wall time."""
     with h5py.File(path_a, "r") as fa, h5py.File(path_b, "r") as fb:
         ga, gb = fa["runs"][run_a], fb["runs"][run_b]
         da, db = datasets(ga), datasets(gb)
@@ -59,8 +69,12 @@ def assert_same_run(path_a, path_b, run_a="run", run_b="run"):
         for name in da:
             x, y = da[name], db[name]
             assert x.dtype == y.dtype and x.shape == y.shape, name
-            assert x[()].tobytes() == y[()].tobytes(), name
-            assert_attrs_equal(x.attrs, y.attrs)
+            if x.dtype.kind == "O":  # strings: the coordinates of the columns
+                assert list(x.asstr()[()]) == list(y.asstr()[()]), name
+            else:
+                assert x[()].tobytes() == y[()].tobytes(), name
+            assert_attrs_equal(x.attrs, y.attrs, skip=REFERENCES)
+            assert scale_names(x, ga) == scale_names(y, gb), name
         assert_attrs_equal(ga.attrs, gb.attrs, skip=("wall_time_s",))
         for k in ("engine_version", "configuration"):  # git_commit: of each program's own build
             assert fa.attrs[k] == fb.attrs[k], k
