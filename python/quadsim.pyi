@@ -7,6 +7,7 @@ from typing import Any, Callable, Iterable, Mapping, Optional, Union
 import numpy as np
 import numpy.typing as npt
 import pandas
+import xarray
 
 __version__: str
 CHANNELS: tuple[str, ...]
@@ -123,7 +124,7 @@ class Run:
         """time, channel, kind, (M, 3)"""
     @property
     def steps(self) -> Optional[dict[str, FloatArray]]:
-        """{'t', 'control', 'surface'} at every accepted step, or None"""
+        """{'t', 'control', 'surface', 'surface_rate'} at every accepted step, or None"""
     @property
     def columns(self) -> dict[str, list[str]]: ...
     @property
@@ -141,7 +142,12 @@ class Run:
     @property
     def name(self) -> Optional[str]: ...
     def summary(self) -> str: ...
-    def dataframe(self, dataset: str = "state") -> pandas.DataFrame: ...
+    def dataframe(self, dataset: str = "state") -> pandas.DataFrame:
+        """One dataset indexed by t (steps/...: steps/t); attrs["units"] is {column: unit}."""
+    def to_xarray(self, steps: bool = False) -> xarray.Dataset:
+        """The run as xr.open_dataset(path, group="runs/<name>", engine="h5netcdf") gives its saved
+        file (steps=True: group "runs/<name>/steps"): variables with dims t and <name>_column,
+        coordinates t, <name>_column and <name>_unit, the run attributes. Needs xarray."""
     def position(self) -> FloatArray:
         """x, y, z (m), (N, 3): state columns 6, 8, 10 (a read-only view)"""
     def velocity(self) -> FloatArray:

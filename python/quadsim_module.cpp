@@ -438,13 +438,8 @@ RunPtr finish(std::shared_ptr<RunData> d) {
 }
 
 
-struct TableField {
-  const char* name;
-  Table RunResult::*table;
-};
-constexpr TableField kTables[] = {{"state", &RunResult::state},     {"aux_state", &RunResult::aux_state},
-                                  {"control", &RunResult::control}, {"surface", &RunResult::surface},
-                                  {"gain", &RunResult::gain},       {"reference", &RunResult::reference}};
+// The output-grid tables by dataset name, those of the writer (io/run_schema.hpp).
+constexpr const auto& kTables = kGridTables;
 
 // A read-only numpy view of values owned by the run (no copy).
 py::array view(const RunPtr& run, const std::vector<double>& values, std::vector<py::ssize_t> shape) {
@@ -472,8 +467,8 @@ py::object steps_of(const RunPtr& run) {
   if (r.step_t.empty()) return py::none();
   py::dict steps;
   steps["t"] = times_view(run, r.step_t);
-  steps["control"] = table_view(run, r.step_control);
-  steps["surface"] = table_view(run, r.step_surface);
+  for (const auto& f : kStepTables)
+    if ((r.*(f.table)).cols() > 0) steps[f.name] = table_view(run, r.*(f.table));
   return steps;
 }
 
@@ -486,18 +481,23 @@ py::list names(const std::vector<std::string>& v) {
 // Per dataset: columns (what == 0) or units (what == 1), as in the file.
 py::dict dataset_names(const RunPtr& run, int what) {
   const RunResult& r = run->result;
+  const auto of = [&](const Table& t) { return names(what == 0 ? t.columns : t.units); };
   py::dict out;
-  out["t"] = names({what == 0 ? "t" : "s"});
-  for (const auto& f : kTables) {
-    const Table& t = r.*(f.table);
-    out[f.name] = names(what == 0 ? t.columns : t.units);
-  }
-  out["events"] = what == 0 ? names({"time", "channel", "kind"}) : names({"s", "", ""});
+  out["t"] = of(time_columns());
+  for (const auto& f : kTables) out[f.name] = of(r.*(f.table));
+  out["events"] = of(event_columns());
   if (!r.step_t.empty()) {
-    out["steps/t"] = names({what == 0 ? "t" : "s"});
-    out["steps/control"] = names(what == 0 ? r.step_control.columns : r.step_control.units);
-    out["steps/surface"] = names(what == 0 ? r.step_surface.columns : r.step_surface.units);
+    out["steps/t"] = of(time_columns());
+    for (const auto& f : kStepTables)
+      if ((r.*(f.table)).cols() > 0) out[py::str(std::string("steps/") + f.name)] = of(r.*(f.table));
   }
+  return out;
+}
+
+// {column: unit} of a table ('' where it has none), for DataFrame.attrs["units"].
+py::dict units_of(const Table& t) {
+  py::dict out;
+  for (std::size_t c = 0; c < t.cols(); ++c) out[py::str(t.columns[c])] = c < t.units.size() ? t.units[c] : "";
   return out;
 }
 
@@ -545,34 +545,102 @@ std::string run_repr(const RunPtr& run) {
                      kSwitchingModeNames[static_cast<int>(c.switching_mode)], run->scenario.integrator);
 }
 
+// A dataset as a DataFrame indexed by t (steps/*: steps/t), the units of its columns in
+// attrs["units"] ({column: unit}).
 py::object dataframe(const RunPtr& run, const std::string& dataset) {
   const py::module_ pandas = py::module_::import("pandas");
   const RunResult& r = run->result;
-  const auto index = [&](const std::vector<double>& t) {
-    return pandas.attr("Index")(times_view(run, t), py::arg("name") = "t");
+  const auto frame = [&](const Table& t, const std::vector<double>& times) {
+    py::object df = pandas.attr("DataFrame")(table_view(run, t),
+                                             py::arg("index") = pandas.attr("Index")(times_view(run, times),
+                                                                                     py::arg("name") = "t"),
+                                             py::arg("columns") = names(t.columns));
+    df.attr("attrs")["units"] = units_of(t);
+    return df;
   };
   for (const auto& f : kTables)
-    if (dataset == f.name) {
-      const Table& t = r.*(f.table);
-      return pandas.attr("DataFrame")(table_view(run, t), py::arg("index") = index(r.t),
-                                      py::arg("columns") = names(t.columns));
-    }
+    if (dataset == f.name) return frame(r.*(f.table), r.t);
   if (dataset == "events") {
-    py::object df = pandas.attr("DataFrame")(events_view(run), py::arg("columns") = names({"time", "channel", "kind"}));
+    py::object df = pandas.attr("DataFrame")(events_view(run), py::arg("columns") = names(event_columns().columns));
     df["channel"] = df["channel"].attr("astype")("int64");
     df["kind"] = df["kind"].attr("astype")("int64");
+    df.attr("attrs")["units"] = units_of(event_columns());
     return df;
-  }
-  if (!r.step_t.empty() && (dataset == "steps/control" || dataset == "steps/surface")) {
-    const Table& t = dataset == "steps/control" ? r.step_control : r.step_surface;
-    return pandas.attr("DataFrame")(table_view(run, t), py::arg("index") = index(r.step_t),
-                                    py::arg("columns") = names(t.columns));
   }
   std::string valid;
   for (const auto& f : kTables) valid += std::string(f.name) + ", ";
   valid += "events";
-  if (!r.step_t.empty()) valid += ", steps/control, steps/surface";
+  if (!r.step_t.empty())
+    for (const auto& f : kStepTables) {
+      if ((r.*(f.table)).cols() == 0) continue;
+      if (dataset == std::string("steps/") + f.name) return frame(r.*(f.table), r.step_t);
+      valid += fmt::format(", steps/{}", f.name);
+    }
   throw py::value_error(fmt::format("no dataset '{}' to tabulate; valid: {}", dataset, valid));
+}
+
+// A run attribute as h5py reads it from the file (numpy scalars and arrays), so that
+// Run.to_xarray() has the attributes of the file opened with xarray.
+py::object file_attribute_value(const py::module_& np, const AttributeValue& v) {
+  if (auto d = std::get_if<double>(&v)) return np.attr("float64")(*d);
+  if (auto l = std::get_if<long>(&v)) return np.attr("int64")(*l);
+  return attribute_value(v);
+}
+
+// The run as xarray opens its group in a results file (docs/results_format.md §8):
+// xr.open_dataset(path, group="runs/<name>", engine="h5netcdf"), or with steps its
+// group steps/ (group="runs/<name>/steps"). The same variables, dimensions,
+// coordinates and attributes; the data are read-only views of the run's.
+py::object to_xarray(const RunPtr& run, bool steps) {
+  py::module_ xr;
+  try {
+    xr = py::module_::import("xarray");
+  } catch (py::error_already_set& e) {
+    if (!e.matches(PyExc_ImportError)) throw;
+    throw py::import_error(fmt::format("Run.to_xarray needs the xarray package ({}): install python3-xarray "
+                                       "(Debian) or xarray (pip)",
+                                       e.what()));
+  }
+  const py::module_ np = py::module_::import("numpy");
+  const RunResult& r = run->result;
+  if (steps && r.step_t.empty())
+    throw py::value_error(fmt::format("to_xarray(steps=True): run '{}' has no accepted-step records (simulate "
+                                      "with record_steps=True)",
+                                      run_label(run)));
+  const auto variable = [&](const py::tuple& dims, const py::object& values, const Attributes& attributes) {
+    py::dict attrs;
+    for (const auto& [name, value] : attributes) attrs[py::str(name)] = file_attribute_value(np, value);
+    return xr.attr("Variable")(dims, values, attrs);
+  };
+  const auto strings = [&](const std::vector<std::string>& v) {
+    return np.attr("array")(names(v), py::arg("dtype") = "object");
+  };
+  py::dict coords, variables;
+  const auto add_table = [&](const std::string& name, const Table& t, const char* rows, const py::object& values,
+                             const Attributes& more) {
+    const std::string columns = column_dimension(name);
+    coords[py::str(columns)] = variable(py::make_tuple(columns), strings(t.columns), {});
+    if (!t.units.empty()) coords[py::str(unit_coordinate(name))] = variable(py::make_tuple(columns), strings(t.units), {});
+    Attributes attributes = table_attributes(t, name);
+    attributes.insert(attributes.end(), more.begin(), more.end());
+    variables[py::str(name)] = variable(py::make_tuple(rows, columns), values, attributes);
+  };
+  coords["t"] = variable(py::make_tuple("t"), times_view(run, steps ? r.step_t : r.t), table_attributes(time_columns(), "t"));
+  if (steps) {
+    for (const auto& f : kStepTables)
+      if ((r.*(f.table)).cols() > 0) add_table(f.name, r.*(f.table), "t", table_view(run, r.*(f.table)), {});
+    return xr.attr("Dataset")(variables, coords);
+  }
+  for (const auto& f : kTables) add_table(f.name, r.*(f.table), "t", table_view(run, r.*(f.table)), {});
+  // Event-mode runs have events, as ensemble::write_run writes them.
+  if (run->scenario.controller.switching_mode == SwitchingMode::kEvent) {
+    const py::ssize_t m = static_cast<py::ssize_t>(r.events.size());
+    coords[kEventDimension] = variable(py::make_tuple(kEventDimension), np.attr("arange")(m, py::arg("dtype") = "int64"), {});
+    add_table("events", event_columns(), kEventDimension, events_view(run), event_code_attributes());
+  }
+  py::dict attrs;
+  for (const auto& [name, value] : run_group_attributes(r, run->attributes)) attrs[py::str(name)] = file_attribute_value(np, value);
+  return xr.attr("Dataset")(variables, coords, attrs);
 }
 
 // ---- named quantities of a run (docs/model.md §1 state order, §9 reference columns) ----
@@ -1149,29 +1217,32 @@ py::object sweep_specification(const py::object& spec, std::optional<long> threa
 
 // ---- plot(): the figures of scripts/plot_run.py -------------------------------------------
 
-// scripts/plot_run.py as a module, from the first place that has it: $QUADSIM_SCRIPTS,
-// the installed scripts (PREFIX/share/quadsim/scripts, found from the module's folder),
-// the build tree's build/share/quadsim/scripts, the source tree the module was built
-// from. Imported once per path (sys.modules["quadsim_plot_run"]); the script selects
-// matplotlib's Agg backend, and the caller's backend (a notebook's inline one) is kept.
+// scripts/plot_run.py as a module, found as the binaries find their scripts
+// (experiments/common/plotting.hpp): in $QUADSIM_SCRIPTS when set, else beside the
+// module: installed, PREFIX/share/quadsim/scripts; in the build tree, the copy in
+// build/share/quadsim/scripts (made when the module is built); never in the source tree
+// it was built from. Imported once per path (sys.modules["quadsim_plot_run"]); the
+// script selects matplotlib's Agg backend, and the caller's backend (a notebook's inline
+// one) is kept.
 py::object plot_run_module() {
   namespace fs = std::filesystem;
   const py::module_ os = py::module_::import("os");
   const fs::path module_dir = fs::path(py::module_::import("quadsim").attr("__file__").cast<std::string>()).parent_path();
   std::vector<std::pair<std::string, fs::path>> places;
   const py::object from_env = os.attr("environ").attr("get")("QUADSIM_SCRIPTS");
-  if (!from_env.is_none()) {
+  if (!from_env.is_none() && !from_env.cast<std::string>().empty()) {
     const fs::path folder = from_env.cast<std::string>();
     std::error_code ec;
     if (!fs::is_regular_file(folder / "plot_run.py", ec))
-      raise(PyExc_FileNotFoundError, fmt::format("quadsim.plot: QUADSIM_SCRIPTS = {} holds no plot_run.py (it names the "
-                                                 "folder of the plot scripts, PREFIX/share/quadsim/scripts)",
+      raise(PyExc_FileNotFoundError, fmt::format("quadsim.plot: QUADSIM_SCRIPTS={} has no plot_run.py (set it to the "
+                                                 "folder of the plot scripts, e.g. a checkout's scripts/, or unset it "
+                                                 "to use the scripts installed beside the module)",
                                                  folder.string()));
-    places.emplace_back("$QUADSIM_SCRIPTS", folder);
+    places.emplace_back("QUADSIM_SCRIPTS", folder);
+  } else {
+    places.emplace_back("installed", module_dir / QUADSIM_SCRIPTS_FROM_MODULE);
+    places.emplace_back("build tree", module_dir / ".." / "share" / "quadsim" / "scripts");
   }
-  places.emplace_back("installed", module_dir / QUADSIM_SCRIPTS_FROM_MODULE);
-  places.emplace_back("build tree", module_dir / ".." / "share" / "quadsim" / "scripts");
-  places.emplace_back("source tree", fs::path(QUADSIM_SOURCE_DIR) / "scripts");
   std::optional<fs::path> script;
   std::string searched;
   for (const auto& [what, folder] : places) {
@@ -1183,8 +1254,9 @@ py::object plot_run_module() {
     searched += fmt::format("{}{} ({})", searched.empty() ? "" : ", ", folder.lexically_normal().string(), what);
   }
   if (!script)
-    raise(PyExc_FileNotFoundError, fmt::format("quadsim.plot: no plot_run.py in {}; set QUADSIM_SCRIPTS to the folder "
-                                               "of the plot scripts",
+    raise(PyExc_FileNotFoundError, fmt::format("quadsim.plot: plot_run.py not found beside the module ({}) and "
+                                               "QUADSIM_SCRIPTS is not set (set it to the folder of the plot scripts, "
+                                               "e.g. a checkout's scripts/)",
                                                searched));
   const py::dict modules = py::module_::import("sys").attr("modules");
   if (modules.contains("quadsim_plot_run")) {
@@ -1460,9 +1532,16 @@ A failed run keeps its samples up to the failure; status says why.)doc")
       }, "the run's group name when loaded from a file, else None")
       .def("summary", [](const Run& r) { return ensemble::run_summary(run_label(r.data), r.data->scenario, r.data->result); },
            "The one-screen summary simulate prints.")
+      .def("to_xarray", [](const Run& r, bool steps) { return to_xarray(r.data, steps); }, py::arg("steps") = false,
+           R"doc(The run as an xarray.Dataset: what xr.open_dataset(path, group="runs/<name>", engine="h5netcdf")
+gives for its saved file (docs/results_format.md §8), with steps=True its steps/ group. Variables state,
+aux_state, control, surface, gain, reference (dims t and <name>_column), events in event mode (dims event and
+events_column); coordinates t, <name>_column (column names) and <name>_unit (their units); the run attributes.
+Needs xarray (python3-xarray).)doc")
       .def("dataframe", [](const Run& r, const std::string& dataset) { return dataframe(r.data, dataset); },
            py::arg("dataset") = "state",
-           "One dataset as a pandas DataFrame indexed by t, with its column names.")
+           "One dataset as a pandas DataFrame indexed by t (steps/...: steps/t), with its column names; "
+           "attrs['units'] is {column: unit} ('' where none).")
       .def("position", [](const Run& r) { return three_columns(r.data, r.data->result.state, 6, 2); },
            "x, y, z (m), N x 3: state columns 6, 8, 10 (a read-only view).")
       .def("velocity", [](const Run& r) { return three_columns(r.data, r.data->result.state, 7, 2); },
@@ -1587,9 +1666,9 @@ out       the folder (made when missing); default: for a Run results/figures/<na
 run_name  a file's run to draw (default: its one run, or each into out/<name>/); for a
           Run the name in the titles
 
-The script is found in $QUADSIM_SCRIPTS, the installed PREFIX/share/quadsim/scripts, the
-build tree's share/quadsim/scripts or the source tree the module was built from; it
-needs matplotlib and h5py. The caller's matplotlib backend is kept.)doc");
+The script is found as the binaries find theirs: in $QUADSIM_SCRIPTS when set, else in
+PREFIX/share/quadsim/scripts beside the installed module (build/share/quadsim/scripts in
+the build tree); it needs matplotlib and h5py. The caller's matplotlib backend is kept.)doc");
 
   m.def("sweep", &sweep_specification, py::arg("spec"), py::arg("threads") = py::none(), py::arg("out") = py::none(),
         py::arg("progress") = false, py::arg("overwrite") = false, py::arg("resume") = false,
