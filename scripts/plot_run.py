@@ -259,7 +259,7 @@ def figure_position(run):
         ax.plot(run.t, run.col("state", c), "b-", lw=1.0, label=f"position {c}")
         ax.set_ylabel(run.label("state", c))
         ax.grid(True, alpha=0.4)
-        ax.legend(loc="upper right")
+        ax.legend(loc="best")
     axes[-1].set_xlabel("t [s]")
     fig.suptitle(f"Position against the reference\n{run.title()}")
     return fig, "x, y, z against their references x_d, y_d, z_d"
@@ -274,7 +274,7 @@ def figure_errors(run):
         ax.axhline(0.0, color="0.5", lw=0.6)
         ax.set_ylabel(f"e_{c} [{run.unit('state', c)}]")
         ax.grid(True, alpha=0.4)
-        ax.legend(loc="upper right")
+        ax.legend(loc="best")
     norm = np.linalg.norm(e, axis=1)
     ax = axes[3]
     ax.semilogy(run.t, np.where(norm > 0, norm, np.nan), "k-", lw=0.9, label="|e| (3-D)")
@@ -282,7 +282,7 @@ def figure_errors(run):
         ax.axvspan(*run.window, color="tab:blue", alpha=0.08, label="metrics window")
     ax.set_ylabel(f"|e| [{run.unit('state', 'x')}]")
     ax.grid(True, which="both", alpha=0.4)
-    ax.legend(loc="upper right")
+    ax.legend(loc="best")
     axes[-1].set_xlabel("t [s]")
     fig.suptitle(f"Position error e = reference - position\n{run.title()}")
     return fig, "the position errors e_x, e_y, e_z = reference - position and the norm of e (log scale)"
