@@ -19,10 +19,11 @@ add_custom_target(quadsim_python_stubs ALL DEPENDS ${CMAKE_BINARY_DIR}/python/qu
 # python3 and the prefix /usr/local, /usr/local/lib/python3.11/dist-packages.
 set(QUADSIM_PYTHON_INSTALL_DIR lib/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/dist-packages
     CACHE STRING "Where cmake --install puts the Python module, relative to the prefix")
-# quadsim.plot finds scripts/plot_run.py installed beside the module (PREFIX/share/quadsim/
-# scripts, relative to the module's folder), in the build tree, or in this source tree.
+# quadsim.plot finds scripts/plot_run.py beside the module as the binaries find theirs:
+# installed, PREFIX/share/quadsim/scripts relative to the module's folder; in the build
+# tree, the copies experiments/CMakeLists.txt makes in build/share/quadsim/scripts.
 file(RELATIVE_PATH QUADSIM_SCRIPTS_FROM_MODULE /${QUADSIM_PYTHON_INSTALL_DIR} /${QUADSIM_INSTALL_DATADIR}/scripts)
-target_compile_definitions(quadsim_python PRIVATE QUADSIM_SCRIPTS_FROM_MODULE="${QUADSIM_SCRIPTS_FROM_MODULE}"
-                                                  QUADSIM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(quadsim_python PRIVATE QUADSIM_SCRIPTS_FROM_MODULE="${QUADSIM_SCRIPTS_FROM_MODULE}")
+add_dependencies(quadsim_python quadsim_plot_scripts)
 install(TARGETS quadsim_python LIBRARY DESTINATION ${QUADSIM_PYTHON_INSTALL_DIR})
 install(FILES quadsim.pyi DESTINATION ${QUADSIM_PYTHON_INSTALL_DIR})

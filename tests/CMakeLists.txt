@@ -109,7 +109,8 @@ add_test(NAME Install.ConsumerProject
 set_tests_properties(Install.ConsumerProject PROPERTIES FIXTURES_REQUIRED quadsim_installed TIMEOUT 300)
 if(QUADSIM_BUILD_PYTHON)
   foreach(case installed_tree_layout installed_module_imports_outside_the_build_tree
-               installed_binary_draws_with_the_installed_scripts)
+               installed_binary_draws_with_the_installed_scripts
+               installed_module_plots_with_the_installed_scripts)
     add_test(NAME Install.${case}
       COMMAND ${quadsim_pytest} ${CMAKE_CURRENT_SOURCE_DIR}/python/install/test_installed.py::test_${case})
     set_tests_properties(Install.${case} PROPERTIES FIXTURES_REQUIRED quadsim_installed TIMEOUT 300

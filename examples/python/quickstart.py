@@ -15,7 +15,6 @@ import matplotlib
 
 matplotlib.use("Agg")  # files only, no display needed
 import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
 
 import quadsim  # noqa: E402
 
@@ -44,11 +43,10 @@ def main():
 
     fig, axes = plt.subplots(3, 1, sharex=True, figsize=(9, 8))
     for law, run in runs.items():
-        # Position error e = (x_d, y_d, z_d) - (x, y, z): reference columns 3..5, state columns 6, 8, 10.
-        error = run.reference[:, 3:6] - run.state[:, [6, 8, 10]]
-        axes[0].plot(run.t, np.linalg.norm(error, axis=1), label=law, lw=0.8)
-        axes[1].plot(run.t, run.control[:, 0], label=law, lw=0.6)
-        axes[2].plot(run.t, run.control[:, 1], label=law, lw=0.6)
+        # |e|, e = (x_d, y_d, z_d) - (x, y, z) (run.position_error()); the controls by name.
+        axes[0].plot(run.t, run.error_norm(), label=law, lw=0.8)
+        axes[1].plot(run.t, run["U1"], label=law, lw=0.6)
+        axes[2].plot(run.t, run["U2"], label=law, lw=0.6)
     axes[0].set_ylabel("|e| (m)")
     axes[0].set_yscale("log")
     axes[1].set_ylabel("U1 (N)")

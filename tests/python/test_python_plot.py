@@ -3,6 +3,7 @@ own, to check the caller's matplotlib backend is kept); where they go by default
 where the script is found (QUADSIM_SCRIPTS first), with a stand-in script that records
 what it is given."""
 import os
+import shutil
 import subprocess
 import sys
 import textwrap
@@ -89,5 +90,19 @@ def test_bad_input(run, tmp_path, monkeypatch):
     with pytest.raises(TypeError, match=r"quadsim.plot\(42\): expected a quadsim.Run"):
         quadsim.plot(42)
     monkeypatch.setenv("QUADSIM_SCRIPTS", str(tmp_path / "nowhere"))
-    with pytest.raises(FileNotFoundError, match="QUADSIM_SCRIPTS = .*nowhere holds no plot_run.py"):
+    with pytest.raises(FileNotFoundError, match="QUADSIM_SCRIPTS=.*nowhere has no plot_run.py"):
         quadsim.plot(run, tmp_path / "figs")
+
+
+def test_a_module_without_scripts_beside_it_says_where_it_looked(tmp_path):
+    # The module copied to a folder of its own: no share/quadsim/scripts near it.
+    alone = tmp_path / "lib" / "site"
+    alone.mkdir(parents=True)
+    shutil.copy(quadsim.__file__, alone)
+    script = "import quadsim; quadsim.plot(quadsim.simulate({'scenario': {'t_final': 0.5}}), 'figs')"
+    env = {k: v for k, v in os.environ.items() if k != "QUADSIM_SCRIPTS"}
+    env["PYTHONPATH"] = str(alone)
+    p = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env, cwd=tmp_path)
+    assert p.returncode == 1
+    assert "FileNotFoundError: quadsim.plot: plot_run.py not found beside the module (" in p.stderr, p.stderr
+    assert "QUADSIM_SCRIPTS is not set" in p.stderr and str(tmp_path / "lib/share/quadsim/scripts") in p.stderr

@@ -70,3 +70,18 @@ def test_installed_binary_draws_with_the_installed_scripts(tmp_path):
     assert p.returncode == 0, p.stdout + p.stderr
     assert f"plots: {tmp_path / 'ivp'}" in p.stdout, p.stdout
     assert list((tmp_path / "ivp").glob("*.png"))
+
+
+def test_installed_module_plots_with_the_installed_scripts(tmp_path):
+    script = tmp_path / "plot_with_quadsim.py"
+    script.write_text(
+        "import sys, quadsim\n"
+        "paths = quadsim.plot(quadsim.simulate({'scenario': {'t_final': 1.0}}), sys.argv[1])\n"
+        "print(sys.modules['quadsim_plot_run'].__file__)\n"
+        "print(len(paths), all(p.is_file() for p in paths))\n")
+    p = subprocess.run([sys.executable, str(script), str(tmp_path / "figures")], capture_output=True, text=True,
+                       cwd=tmp_path, env=clean_env(PYTHONPATH=str(site_dir())))
+    assert p.returncode == 0, p.stderr
+    used, drawn = p.stdout.splitlines()
+    assert Path(used) == (PREFIX / "share/quadsim/scripts/plot_run.py").resolve()
+    assert drawn == "5 True"
