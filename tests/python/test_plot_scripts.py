@@ -1,5 +1,6 @@
-"""The plot scripts of the binaries (scripts/plot_*.py): every one takes --out and turns
-bad input into one line and exit code 2; and the figures show what their titles claim:
+"""The plot scripts of the binaries (scripts/plot_*.py): every one takes --out (argparse
+would refuse it with a usage message otherwise) and turns bad input into one line and
+exit code 2; and the figures show what their titles claim:
 plot_paper.py's files are named after the law they show and its controls and surfaces
 are drawn per run on their own scales, its and plot_chattering_study.py's zooms mark
 every accepted step of the file, plot_robustness.py's failure map is a grid of panels
@@ -66,18 +67,13 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, name):
     with h5py.File(tmp_path / "other.h5", "w") as f:
         f.attrs["program"] = "something_else"
         f.create_group("nothing")
+    # (a folder for the file: test_plot_run.py; each case is a process, half a second of imports)
     for path, what in ((tmp_path / "missing.h5", "no such file"), (tmp_path / "text.h5", "not an HDF5 file"),
-                       (tmp_path, "not a file"), (tmp_path / "other.h5", "")):
+                       (tmp_path / "other.h5", "")):
         code, out, err = script(name, path, "--out", tmp_path / "figures")
         assert code == 2, (path, out, err)
         assert len(err.splitlines()) == 1 and err.startswith(f"{name}.py: {path}: {what}"), (path, err)
     assert not (tmp_path / "figures").exists()
-
-
-@pytest.mark.parametrize("name", SCRIPTS)
-def test_every_script_takes_out(name):
-    code, out, _ = script(name, "--help")
-    assert code == 0 and "--out" in out
 
 
 def test_ivp_testset_keeps_out_dir_as_another_name_of_out(tmp_path):
