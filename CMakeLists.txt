@@ -159,8 +159,8 @@ if(QUADSIM_BUILD_PYTHON)
   add_subdirectory(python)
 endif()
 
-# The CMake package: find_package(quadsim) in another project (README "Using quadsim
-# from another CMake project").
+# The CMake package: find_package(quadsim) in another project (docs/python.md §6,
+# §9).
 install(EXPORT quadsimTargets NAMESPACE quadsim:: DESTINATION ${QUADSIM_INSTALL_CMAKEDIR})
 configure_package_config_file(cmake/quadsimConfig.cmake.in ${CMAKE_BINARY_DIR}/quadsimConfig.cmake
   INSTALL_DESTINATION ${QUADSIM_INSTALL_CMAKEDIR})

@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """Measures the performance targets of the engine side by side and prints them as a
-Markdown table (the README's performance section).
+Markdown table (docs/performance.md §17).
 
 Usage:
     /usr/bin/python3 bench/performance_table.py [--bin build/bin] [--rounds 9] [--quick]

@@ -12,7 +12,7 @@ spends them (inclusive costs of the functions named below):
   start-up       the rest: the process, the key table, the specification, HDF5
 
 and the RHS's share gives the target's ratio: CPU per run / the RHS evaluations' cost
-(README "Performance"). Instructions, not seconds: callgrind counts the same on a loaded
+(docs/performance.md §16). Instructions, not seconds: callgrind counts the same on a loaded
 machine, which is what a breakdown on a shared machine needs; the ratio of the sweep's
 CPU time to its RHS evaluations' measured cost is bench/sweep_throughput.py's and
 quadsim_bench's.

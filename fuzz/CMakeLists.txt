@@ -1,4 +1,4 @@
-# Fuzzing (README "Fuzzing"). The harness is plain code, built in every build: the
+# Fuzzing (docs/testing.md §4). The harness is plain code, built in every build: the
 # regression test loads every input of fuzz/regressions/ through it. The libFuzzer
 # targets need clang and libclang-rt (-DQUADSIM_FUZZ=ON, scripts/fuzz.sh).
 quadsim_library(fuzz_harness config_input.cpp sweep_input.cpp)

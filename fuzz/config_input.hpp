@@ -1,6 +1,6 @@
 #pragma once
 // What the configuration fuzz target checks, for one input: the TOML
-// loader with --set overrides, as the binaries call it (README "Sanitizers and fuzzing").
+// loader with --set overrides, as the binaries call it (docs/testing.md §4).
 
 #include <optional>
 #include <string>

@@ -1,7 +1,7 @@
 #pragma once
 // What the sweep-specification fuzz target checks, for one input: the loader of a
-// sweep specification with --set overrides, as the `sweep` binary calls it (README
-// "Sanitizers and fuzzing"). The input format is the configuration target's
+// sweep specification with --set overrides, as the `sweep` binary calls it
+// (docs/testing.md §4). The input format is the configuration target's
 // (fuzz/config_input.hpp): "<specification>\0<override>\0...".
 
 #include <string_view>

@@ -1,7 +1,7 @@
 // The Python module quadsim (pybind11). A thin layer: configurations go through the
 // binaries' TOML code (experiments/common/config.hpp), runs through quadsim::simulate,
 // files through io/ and the binaries' run attributes, so that keys, messages, values
-// and datasets are those of the command line (README "Python").
+// and datasets are those of the command line (docs/python.md).
 //
 // Threads: simulate() and sweep() release the GIL while they integrate. The HDF5 library
 // is the serial, non-thread-safe build, so every HDF5 call is made with the GIL held

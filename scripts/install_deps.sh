@@ -6,7 +6,8 @@
 # scripts/slurm_local.sh, with a configuration, socket and ports of its own; procps gives
 # experiments/slurm/sweep.sbatch its pkill, which the packages above pull in already;
 # python3-xarray and python3-h5netcdf open the results files as labelled datasets,
-# python3-tqdm draws Python's progress bars, and python3-nbclient, python3-nbformat and
+# python3-tqdm draws Python's progress bars, hdf5-tools gives h5dump (docs/results_format.md
+# shows it), and python3-nbclient, python3-nbformat and
 # python3-ipykernel execute the getting-started notebook in the tests).
 # Safe to run repeatedly; needs root (or sudo) the first time.
 set -euo pipefail
@@ -19,7 +20,7 @@ packages=(
   libopenmpi-dev openmpi-bin
   python3 python3-matplotlib python3-h5py python3-scipy python3-numpy
   python3-dev pybind11-dev python3-pytest python3-pandas
-  python3-xarray python3-h5netcdf python3-tqdm
+  python3-xarray python3-h5netcdf python3-tqdm hdf5-tools
   python3-nbclient python3-nbformat python3-ipykernel
   clang libclang-rt-14-dev libomp-dev
   munge slurmctld slurmd slurm-client procps

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The robustness study of the README (docs/sweeps.md §7): set-up, build, the sweep of
+# The robustness study (docs/results.md §5, docs/sweeps.md §7): set-up, build, the sweep of
 # experiments/configs/robustness.toml into results/robustness.h5, then its figures and
 # tables (scripts/plot_robustness.py) into results/figures/. Run again, it continues an
 # interrupted sweep (--resume) or, once complete, only draws the figures. Extra arguments

@@ -92,6 +92,18 @@ if(QUADSIM_BUILD_PYTHON)
   endforeach()
   # Wall-time ratios need the two cores to themselves.
   set_tests_properties(Python.test_threads PROPERTIES RUN_SERIAL TRUE)
+
+  # The documentation: every command block of README.md and docs/*.md runs, in order, in
+  # a fresh folder, its output compared where the document shows it (docs/testing.md §2).
+  add_test(NAME Docs.RunnerCatchesDrift
+    COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/doc_commands_selftest.py ${CMAKE_BINARY_DIR})
+  file(GLOB QUADSIM_DOCUMENTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/docs/*.md)
+  foreach(doc ${PROJECT_SOURCE_DIR}/README.md ${QUADSIM_DOCUMENTS})
+    get_filename_component(name ${doc} NAME_WE)
+    add_test(NAME Docs.${name}
+      COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/doc_commands.py --build ${CMAKE_BINARY_DIR} ${doc})
+    set_tests_properties(Docs.${name} PROPERTIES TIMEOUT 600)
+  endforeach()
 endif()
 
 # The installed package: cmake --install into a prefix inside the build tree (the

@@ -1,7 +1,7 @@
 // The binaries against hostile conditions, as a user meets them: output paths that
 // must not be replaced, a disk that fills up, signals, absurd sizes, configuration
 // files that are not files, progress on a terminal. Each test runs the real binary in a
-// child process (README "Guarantees" lists which test checks which promise).
+// child process (docs/testing.md §1 lists which test checks which promise).
 #include <gtest/gtest.h>
 
 #include <fcntl.h>

@@ -1,5 +1,5 @@
 #pragma once
-// The options the programs share (README "The binaries"), declared once: the
+// The options the programs share (docs/cli.md §1), declared once: the
 // configuration file, --set, --out, --overwrite, --compression, --figures, --no-plots,
 // -q. Each program picks the ones it has and says what they mean for it.
 

@@ -1,4 +1,4 @@
-# A project outside quadsim that uses the installed package, as the README shows:
+# A project outside quadsim that uses the installed package, as docs/python.md §9 shows:
 # find_package(quadsim), then link the libraries. Built and run by the test
 # Install.ConsumerProject (tests/consumer/run_consumer_test.cmake).
 cmake_minimum_required(VERSION 3.22)

@@ -1,4 +1,4 @@
-"""bench/performance_table.py --from-json prints the README's performance tables from
+"""bench/performance_table.py --from-json prints the performance tables of docs/performance.md §17 from
 measured values: the medians, the ratios (medians of the per-round ratios) and the
 judgements of the issue's limits. A synthetic file of three rounds, whose per-round
 ratios differ from the ratios of the medians, is checked against figures worked out
