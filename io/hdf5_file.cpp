@@ -300,6 +300,20 @@ std::vector<double> read_values(hid_t group, const std::string& name, int rank, 
   return values;
 }
 
+// The transfer properties of a write of n variable-length strings: a type-conversion
+// buffer of their size. HDF5's default buffer is 1 MiB, allocated and zeroed at every
+// write that converts, as every string write does: that cost 50 us per dataset of a
+// dozen column names, more than the rest of its creation. (A string takes 16 bytes in
+// the file and a pointer in memory; the buffer holds at least one of the larger.)
+constexpr std::size_t kStringConversionBytes = 64;
+
+PropListHandle string_transfer(std::size_t n, const std::string& where) {
+  PropListHandle transfer(check_id(H5Pcreate(H5P_DATASET_XFER), "H5Pcreate", where));
+  check_status(H5Pset_buffer(transfer.get(), std::max<std::size_t>(n, 1) * kStringConversionBytes, nullptr, nullptr),
+               "H5Pset_buffer", where);
+  return transfer;
+}
+
 // A name unique in this process and, through the pid, among concurrent processes.
 std::string unique_sibling_name(const fs::path& final_path, std::string_view kind) {
   static std::atomic<unsigned> counter{0};
@@ -363,7 +377,8 @@ struct ResultsFile::Impl {
   bool committed = false;
   // Datasets appended to, kept open from their creation (or first append) until commit:
   // a run appends to each of its datasets once per chunk, and opening one by its path
-  // costs more than writing a chunk of rows (docs/performance.md §8).
+  // costs more than writing a chunk of rows (docs/performance.md §8). Also the datasets
+  // given dimension scales (Impl::dataset).
   std::unordered_map<std::string, DatasetHandle> appending;
   // The groups datasets were written into, kept open until commit, and the one access
   // property list of the appended datasets: a run creates seven datasets in one group,
@@ -431,14 +446,18 @@ struct ResultsFile::Impl {
     return id;
   }
 
-  // The dataset at dataset_path: the handle kept for appending when there is one, else
-  // the dataset opened below its (kept open) parent group, owned by `opened`.
-  hid_t dataset(const std::string& dataset_path, const std::string& where, DatasetHandle& opened) {
+  // The dataset at dataset_path for its dimension scales: the handle kept for appending,
+  // else the dataset opened below its parent group and kept open until commit with the
+  // others (a table's column names are a scale, the scale of its units, and attached to
+  // the table: opened once).
+  hid_t dataset(const std::string& dataset_path, const std::string& where) {
     const auto found = appending.find(dataset_path);
     if (found != appending.end()) return found->second.get();
     const auto [parent, name] = parent_and_name(dataset_path);
-    opened = open_dataset(parent_group(parent), name, where);
-    return opened.get();
+    DatasetHandle dataset = open_dataset(parent_group(parent), name, where);
+    const hid_t id = dataset.get();
+    appending.emplace(dataset_path, std::move(dataset));
+    return id;
   }
 
   std::string where(std::string_view object) const { return location(final_path, object); }
@@ -569,7 +588,9 @@ void ResultsFile::write_column(const std::string& dataset_path, const Column& co
       H5Dcreate2(group, name.c_str(), type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
       "H5Dcreate2", where));
   if (n > 0)
-    check_status(H5Dwrite(ds.get(), type, H5S_ALL, H5S_ALL, H5P_DEFAULT, pointers.data()), "H5Dwrite", where);
+    check_status(H5Dwrite(ds.get(), type, H5S_ALL, H5S_ALL, string_transfer(strings.size(), where).get(),
+                          pointers.data()),
+                 "H5Dwrite", where);
   write_attributes(ds.get(), attributes, where, impl_->attribute_types(), true);
 }
 
@@ -606,7 +627,7 @@ namespace {
 
 // Grows the dataset by values_count / cols rows and writes memory (of memory_type) there.
 void append_rows(hid_t dataset, const std::string& where, hid_t memory_type, const void* values,
-                 std::size_t values_count) {
+                 std::size_t values_count, hid_t transfer = H5P_DEFAULT) {
   std::vector<hsize_t> dims = dataset_dims(dataset, where);
   const hsize_t cols = dims.size() == 2 ? dims[1] : 1;
   if (cols == 0 || values_count % cols != 0)
@@ -623,7 +644,7 @@ void append_rows(hid_t dataset, const std::string& where, hid_t memory_type, con
                "H5Sselect_hyperslab", where);
   const DataspaceHandle memory_space(check_id(H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr),
                                               "H5Screate_simple", where));
-  check_status(H5Dwrite(dataset, memory_type, memory_space.get(), file_space.get(), H5P_DEFAULT, values),
+  check_status(H5Dwrite(dataset, memory_type, memory_space.get(), file_space.get(), transfer, values),
                "H5Dwrite", where);
 }
 
@@ -651,7 +672,9 @@ void ResultsFile::append(const std::string& dataset_path, const std::vector<std:
   std::vector<const char*> pointers;
   pointers.reserve(values.size());
   for (const std::string& text : values) pointers.push_back(text.c_str());
-  append_rows(impl_->appendable(dataset_path, where), where, impl_->utf8_type(), pointers.data(), pointers.size());
+  const PropListHandle transfer = string_transfer(values.size(), where);
+  append_rows(impl_->appendable(dataset_path, where), where, impl_->utf8_type(), pointers.data(), pointers.size(),
+              transfer.get());
 }
 
 void ResultsFile::make_dimension_scale(const std::string& dataset_path) {
@@ -659,9 +682,7 @@ void ResultsFile::make_dimension_scale(const std::string& dataset_path) {
   silence_hdf5_errors();
   const std::string where = impl_->where(dataset_path);
   const std::string name = parent_and_name(dataset_path).second;
-  DatasetHandle opened;
-  const hid_t dataset = impl_->dataset(dataset_path, where, opened);
-  check_status(H5DSset_scale(dataset, name.c_str()), "H5DSset_scale", where);
+  check_status(H5DSset_scale(impl_->dataset(dataset_path, where), name.c_str()), "H5DSset_scale", where);
 }
 
 void ResultsFile::attach_dimension_scales(const std::string& dataset_path,
@@ -669,18 +690,15 @@ void ResultsFile::attach_dimension_scales(const std::string& dataset_path,
   impl_->require_open("attach_dimension_scales");
   silence_hdf5_errors();
   const std::string where = impl_->where(dataset_path);
-  DatasetHandle opened;
-  const hid_t dataset = impl_->dataset(dataset_path, where, opened);
+  const hid_t dataset = impl_->dataset(dataset_path, where);
   const std::size_t rank = dataset_dims(dataset, where).size();
   if (scale_paths.size() != rank)
     throw ResultsFileError(fmt::format("dataset {} has {} dimensions: {} scales given, expected one per dimension",
                                        where, rank, scale_paths.size()));
   for (std::size_t axis = 0; axis < rank; ++axis) {
-    const std::string scale_where = impl_->where(scale_paths[axis]);
-    DatasetHandle scale_opened;
-    const hid_t scale = impl_->dataset(scale_paths[axis], scale_where, scale_opened);
-    check_status(H5DSattach_scale(dataset, scale, static_cast<unsigned>(axis)), "H5DSattach_scale",
-                 fmt::format("{} (axis {}, scale {})", where, axis, scale_paths[axis]));
+    const hid_t scale = impl_->dataset(scale_paths[axis], impl_->where(scale_paths[axis]));
+    if (H5DSattach_scale(dataset, scale, static_cast<unsigned>(axis)) < 0)
+      fail("H5DSattach_scale", fmt::format("{} (axis {}, scale {})", where, axis, scale_paths[axis]));
   }
 }
 

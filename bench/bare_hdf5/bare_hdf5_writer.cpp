@@ -3,6 +3,7 @@
 #include <hdf5.h>
 #include <H5DSpublic.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <stdexcept>
 #include <variant>
@@ -111,7 +112,11 @@ void BareHdf5Writer::begin(const RunResult& layout) {
     checked(dataset, "H5Dcreate2");
     std::vector<const char*> text;
     for (const std::string& v : values) text.push_back(v.c_str());
-    if (n > 0) checked(H5Dwrite(dataset, string_type_, H5S_ALL, H5S_ALL, H5P_DEFAULT, text.data()), "H5Dwrite");
+    // A conversion buffer of the strings' size, not HDF5's default 1 MiB (zeroed at every write).
+    const hid_t transfer = checked(H5Pcreate(H5P_DATASET_XFER), "H5Pcreate");
+    H5Pset_buffer(transfer, std::max<hsize_t>(n, 1) * 64, nullptr, nullptr);
+    if (n > 0) checked(H5Dwrite(dataset, string_type_, H5S_ALL, H5S_ALL, transfer, text.data()), "H5Dwrite");
+    H5Pclose(transfer);
     return dataset;
   };
   create("t", 0, table_attributes(time_columns(), "t"));
