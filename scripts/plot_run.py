@@ -459,7 +459,7 @@ def main(argv=None):
         for run in runs:
             out = pathlib.Path(args.out) if len(runs) == 1 else pathlib.Path(args.out) / run.name
             written = save(run, out, args.format, args.dpi, args.zoom)
-            print(f"{SCRIPT}: run {run.name}: wrote {len(written)} figures and index.txt to {out}")
+            print(f"{SCRIPT}: wrote {len(written)} figures of /runs/{run.name} and index.txt to {out}")
     except (FileNotFoundError, PlotInputError) as exc:
         print(f"{SCRIPT}: {exc}", file=sys.stderr)
         return 2

@@ -56,7 +56,7 @@ def files(tmp_path_factory):
 def test_draws_the_named_figures(files, tmp_path, kind, expected):
     code, out, err = run_script(files[kind], "--out", tmp_path / "figs", "--dpi", "60")
     assert code == 0, err
-    assert out == f"plot_run.py: run run: wrote {len(expected)} figures and index.txt to {tmp_path / 'figs'}\n"
+    assert out == f"plot_run.py: wrote {len(expected)} figures of /runs/run and index.txt to {tmp_path / 'figs'}\n"
     drawn = {p.stem for p in (tmp_path / "figs").glob("*.png")}
     assert drawn == expected
     index = (tmp_path / "figs" / "index.txt").read_text().splitlines()
@@ -171,7 +171,7 @@ def test_simulate_plot_draws_beside_the_results_file(tmp_path):
     code, stdout, err = run_simulate("--set", "scenario.t_final=1", "--record-steps", "--plot", "--out", out)
     assert code == 0, err
     figures = tmp_path / "results" / "figures" / "hover"
-    assert f"plot_run.py: run run: wrote 6 figures and index.txt to {figures}" in stdout
+    assert f"plot_run.py: wrote 6 figures of /runs/run and index.txt to {figures}" in stdout
     assert {p.stem for p in figures.glob("*.png")} == ALWAYS | {"controls_zoom"}
     # --figures names the folder (and implies --plot); -q keeps the script quiet too.
     code, stdout, err = run_simulate("--set", "scenario.t_final=1", "--run-name", "short", "--figures",
