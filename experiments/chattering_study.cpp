@@ -10,7 +10,7 @@
 //
 //   chattering_study [CONFIG.toml] [--set k=v]... [--out FILE.h5] [--quick] [--accuracy-orders]
 //                    [--laws a,b] [--treatments a,b] [--integrators a,b] [--threads N]
-//                    [--max-steps N] [--cell-time-budget S] [--figures DIR] [--overwrite] [--no-plots]
+//                    [--max-steps N] [--cell-time-budget S] [--figures DIR] [--overwrite] [--no-plots] [-q]
 //
 // --accuracy-orders measures Levant's accuracy orders instead (docs/model.md §16.3).
 #include <CLI/CLI.hpp>
@@ -50,13 +50,15 @@ void parallel_for(std::size_t n, unsigned threads, Task&& task) {
   ensemble::for_each_index(n, static_cast<int>(threads), task);
 }
 
-// One line per finished run on stderr, in completion order.
+// One line per finished run on stderr, in completion order; none when quiet (-q: a cell
+// that ends early is a result, its status in the file).
 class Progress {
  public:
-  explicit Progress(std::size_t total, const char* what) : total_(total), what_(what) {}
+  Progress(std::size_t total, const char* what, bool quiet) : total_(total), what_(what), quiet_(quiet) {}
   void done(const std::string& name, const RunResult& run) {
     const std::lock_guard lock(mutex_);
     ++done_;
+    if (quiet_) return;
     fmt::print(stderr, "[{:>3}/{}] {} {}: {} at t = {:.4g} s, {} steps, {:.2f} s\n", done_, total_, what_, name,
                status_name(run.status.code), run.status.t_reached, run.stats.steps, run.stats.wall_time_s);
     std::fflush(stderr);
@@ -66,6 +68,7 @@ class Progress {
   std::mutex mutex_;
   std::size_t total_, done_ = 0;
   const char* what_;
+  bool quiet_;
 };
 
 std::string law_name(ReachingLaw law) { return std::string(reaching_law_name(law)); }
@@ -185,7 +188,7 @@ void print_markdown(const std::vector<CellSummary>& cells) {
 // ---- Levant's accuracy orders ------------------------------------------------------
 
 int accuracy_orders(const config::LoadedConfig& base, bool quick, unsigned threads, const std::filesystem::path& out,
-                    bool overwrite, int compression, const std::string& figures, bool plots) {
+                    bool overwrite, int compression, const std::string& figures, bool plots, bool quiet) {
   const std::vector<double> periods = quick ? quick_accuracy_periods() : accuracy_periods();
   const std::vector<ReachingLaw> laws = {ReachingLaw::kNominal, ReachingLaw::kSuperTwisting};
   struct Job {
@@ -197,10 +200,11 @@ int accuracy_orders(const config::LoadedConfig& base, bool quick, unsigned threa
     for (const double tau : periods) jobs.push_back({law, tau});
   check_output(out, overwrite);
   if (plots) check_output_folder(figures);
-  fmt::print("accuracy orders: {} runs (nominal and super_twisting with sign, sampled at tau = {}), t = 0 .. {:g} s\n",
-             jobs.size(), fmt::join(periods, ", "), base.scenario.t_final);
+  if (!quiet)
+    fmt::print("accuracy orders: {} runs (nominal and super_twisting with sign, sampled at tau = {}), t = 0 .. {:g} s\n",
+               jobs.size(), fmt::join(periods, ", "), base.scenario.t_final);
   std::vector<AccuracyPoint> points(jobs.size());
-  Progress progress(jobs.size(), "tau");
+  Progress progress(jobs.size(), "tau", quiet);
   parallel_for(jobs.size(), threads, [&](std::size_t i) {
     const Scenario sc = accuracy_scenario(base.scenario, jobs[i].law, jobs[i].tau);
     const RunResult run = simulate(sc, {.record_steps = true});
@@ -215,11 +219,14 @@ int accuracy_orders(const config::LoadedConfig& base, bool quick, unsigned threa
   attrs.emplace_back("study.quick", static_cast<long>(quick));
   file.set_file_attributes(attrs);
   const Window w = default_window(base.scenario);
-  fmt::print("\nsteady-state amplitudes on [{:g}, {:g}] s (accepted steps), fitted slopes against tau:\n\n", w.t_a, w.t_b);
-  fmt::print("| reaching law | quantity | slope | Levant | tau = {} |\n", fmt::join(periods, " | "));
   std::string separator;
   for (std::size_t i = 0; i < periods.size(); ++i) separator += "---|";
-  fmt::print("|---|---|---|---|{}\n", separator);
+  if (!quiet) {
+    fmt::print("\nsteady-state amplitudes on [{:g}, {:g}] s (accepted steps), fitted slopes against tau:\n\n", w.t_a,
+               w.t_b);
+    fmt::print("| reaching law | quantity | slope | Levant | tau = {} |\n", fmt::join(periods, " | "));
+    fmt::print("|---|---|---|---|{}\n", separator);
+  }
   for (std::size_t l = 0; l < laws.size(); ++l) {
     const std::vector<AccuracyPoint> pts(points.begin() + static_cast<long>(l * periods.size()),
                                          points.begin() + static_cast<long>((l + 1) * periods.size()));
@@ -227,7 +234,7 @@ int accuracy_orders(const config::LoadedConfig& base, bool quick, unsigned threa
     const auto row = [&](const char* what, const OrderFit& f, double theory, double AccuracyPoint::*m) {
       std::string values;
       for (const AccuracyPoint& p : pts) values += fmt::format(" {:.3e} |", p.*m);
-      fmt::print("| {} | {} | {:.3f} | {:g} |{}\n", law_name(laws[l]), what, f.order, theory, values);
+      if (!quiet) fmt::print("| {} | {} | {:.3f} | {:g} |{}\n", law_name(laws[l]), what, f.order, theory, values);
     };
     row("max abs S_z", o.s_z, o.theory_s, &AccuracyPoint::s_z);
     row("max abs S_psi", o.s_psi, o.theory_s, &AccuracyPoint::s_psi);
@@ -256,12 +263,13 @@ int accuracy_orders(const config::LoadedConfig& base, bool quick, unsigned threa
                         {"window", std::vector<double>{w.t_a, w.t_b}},
                         {"integrator", std::string("rk45 rtol 1e-10 atol 1e-12")}});
   }
-  fmt::print(
-      "\nslope: least-squares fit of log(max abs) against log(tau); Levant: the order of r-sliding under sampling, "
-      "S ~ tau^r, S_dot ~ tau^(r-1) (r = 1: sign, r = 2: super-twisting).\n");
+  if (!quiet)
+    fmt::print(
+        "\nslope: least-squares fit of log(max abs) against log(tau); Levant: the order of r-sliding under sampling, "
+        "S ~ tau^r, S_dot ~ tau^(r-1) (r = 1: sign, r = 2: super-twisting).\n");
   file.commit();
-  fmt::print("wrote {}\n", out.string());
-  if (plots && launch_plot("plot_chattering_study.py", {out.string(), "--out", figures}) == PlotOutcome::kFailed)
+  if (!quiet) fmt::print("wrote {}\n", out.string());
+  if (plots && launch_plot("plot_chattering_study.py", {out.string(), "--out", figures}, quiet) == PlotOutcome::kFailed)
     return kExitRunFailed;
   return kExitOk;
 }
@@ -285,7 +293,9 @@ int main(int argc, char** argv) {
   OptionTexts texts;
   texts.set = "override one key for every run, e.g. --set scenario.t_final=10 (repeatable)";
   texts.out = "results file (default results/chattering_study.h5; missing folders are created)";
-  add_common_options(app, common, kConfigFile | kSet | kOut | kFigures | kOverwrite | kCompression | kNoPlots, texts);
+  texts.quiet = kStudyQuiet;
+  add_common_options(app, common,
+                     kConfigFile | kSet | kOut | kFigures | kOverwrite | kCompression | kNoPlots | kQuiet, texts);
   app.add_flag("--quick", quick,
                "a small grid (nominal, super_twisting; sign, sign_event, tanh_1e-2, sampled_1kHz; rk45, rk4_h1e-3) on "
                "t = 0 .. 4 s with a 20000-step budget; with --accuracy-orders: tau = 1e-2, 3e-3, 1e-3");
@@ -316,7 +326,8 @@ int main(int argc, char** argv) {
     const std::filesystem::path out(common.out);
     const std::string figures = common.figures_folder().string();
     if (orders)
-      return accuracy_orders(base, quick, threads, out, common.overwrite, common.compression, figures, !common.no_plots);
+      return accuracy_orders(base, quick, threads, out, common.overwrite, common.compression, figures, !common.no_plots,
+                             common.quiet);
 
     std::vector<ReachingLaw> laws = quick ? quick_laws() : default_laws();
     std::vector<Treatment> treatments = quick ? quick_treatments() : default_treatments();
@@ -356,16 +367,18 @@ int main(int argc, char** argv) {
       validate(sc);
       check_output_size(sc, /*record_steps=*/true);
     }
-    fmt::print("chattering study: {} cells ({} laws x {} treatments x {} integrators) and {} references, t = 0 .. {:g} s, "
-               "{} threads\n",
-               cells.size(), laws.size(), treatments.size(), settings.size(), references.size(), scenario.t_final,
-               threads);
-    std::fflush(stdout);
+    if (!common.quiet) {
+      fmt::print("chattering study: {} cells ({} laws x {} treatments x {} integrators) and {} references, t = 0 .. "
+                 "{:g} s, {} threads\n",
+                 cells.size(), laws.size(), treatments.size(), settings.size(), references.size(), scenario.t_final,
+                 threads);
+      std::fflush(stdout);
+    }
     const RunOptions ref_options{.record_steps = false, .wall_time_budget_s = cell_budget};
     const RunOptions cell_options{.record_steps = true, .wall_time_budget_s = cell_budget};
 
     std::vector<RunResult> reference_runs(references.size());
-    Progress ref_progress(references.size(), "reference");
+    Progress ref_progress(references.size(), "reference", common.quiet);
     parallel_for(references.size(), threads, [&](std::size_t i) {
       reference_runs[i] = simulate(references[i].scenario, ref_options);
       ref_progress.done(references[i].name, reference_runs[i]);
@@ -373,7 +386,7 @@ int main(int argc, char** argv) {
 
     std::vector<CellSummary> summaries(cells.size());
     std::vector<Zoom> zooms(cells.size());
-    Progress progress(cells.size(), "cell");
+    Progress progress(cells.size(), "cell", common.quiet);
     parallel_for(cells.size(), threads, [&](std::size_t i) {
       const Cell& c = cells[i];
       Scenario sc = cell_scenario(scenario, c.law, c.treatment, c.setting);
@@ -435,9 +448,12 @@ int main(int argc, char** argv) {
       write_zoom(results, "/zoom/" + summaries[i].law + "/" + summaries[i].treatment + "/" + summaries[i].integrator,
                  zooms[i]);
     results.commit();
-    print_markdown(summaries);
-    fmt::print("\nwrote {} (/summary, /references, /zoom/<law>/<treatment>/<integrator>)\n", out.string());
-    if (!common.no_plots && launch_plot("plot_chattering_study.py", {out.string(), "--out", figures}) == PlotOutcome::kFailed)
+    if (!common.quiet) {
+      print_markdown(summaries);
+      fmt::print("\nwrote {} (/summary, /references, /zoom/<law>/<treatment>/<integrator>)\n", out.string());
+    }
+    if (!common.no_plots &&
+        launch_plot("plot_chattering_study.py", {out.string(), "--out", figures}, common.quiet) == PlotOutcome::kFailed)
       return kExitRunFailed;
     return kExitOk;
   });

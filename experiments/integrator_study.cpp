@@ -13,7 +13,7 @@
 //
 //   integrator_study [CONFIG.toml] [--set k=v]... [--integrators a,b] [--rtols r1,r2]
 //                    [--rk4-steps h1,h2] [--reference-rtol r] [--out FILE.h5]
-//                    [--figures DIR] [--overwrite] [--no-plots]
+//                    [--figures DIR] [--overwrite] [--no-plots] [-q]
 // The configuration's integrator.name, rtol, atol and h are replaced run by run; its
 // other integrator keys (max_steps, h_max, ...) apply to every run.
 #include <CLI/CLI.hpp>
@@ -189,6 +189,7 @@ int main(int argc, char** argv) {
   OptionTexts texts;
   texts.set = "override one key for every run, e.g. --set controller.epsilon=0.05 (repeatable)";
   texts.out = "results file (default results/integrator_study.h5; missing folders are created)";
+  texts.quiet = kStudyQuiet;
   add_common_options(app, common, kConfigFile | kSet, texts);
   app.add_option("--integrators", integrators, "comma-separated integrators (default: cvode_bdf,cvode_adams,rk45,rk4)")
       ->delimiter(',');
@@ -203,7 +204,7 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threads,
                  "runs at once (default 1: each run's wall time, part of the cost it reports, measured alone)")
       ->check(positive_number());
-  add_common_options(app, common, kOut | kFigures | kOverwrite | kCompression | kNoPlots, texts);
+  add_common_options(app, common, kOut | kFigures | kOverwrite | kCompression | kNoPlots | kQuiet, texts);
   return run_main(app, argc, argv, "integrator_study", [&] {
     const config::LoadedConfig base = config::load_config(common.config_file(), common.overrides);
     const std::vector<study::Setting> settings = sweep_settings(integrators, rtols, rk4_steps, base.scenario.t_final);
@@ -226,7 +227,7 @@ int main(int argc, char** argv) {
 
     ResultsFile results = create_results(out, common.overwrite);
     results.set_compression(common.compression);
-    const bool show_progress = progress_wanted(false);
+    const bool show_progress = progress_wanted(common.quiet);
     const auto run_with_progress = [&](const std::string& name, const Scenario& sc) {
       RunOptions run_options{.record_steps = true};
       ProgressLine progress(name, sc.t_final, show_progress);
@@ -235,16 +236,19 @@ int main(int argc, char** argv) {
     };
     const Scenario ref_scenario = with_setting(base.scenario, ref_setting);
 
-    fmt::print("integrator study: {} runs + reference, {} mode, t = 0 .. {:g} s\n\n", settings.size(),
-               event ? "event" : "smooth", base.scenario.t_final);
-    print_header(event);
+    // -q: nothing but errors; a run that ends early is a result (its row, its status in the file).
+    if (!common.quiet) {
+      fmt::print("integrator study: {} runs + reference, {} mode, t = 0 .. {:g} s\n\n", settings.size(),
+                 event ? "event" : "smooth", base.scenario.t_final);
+      print_header(event);
+    }
     const RunResult ref_run = run_with_progress("reference", ref_scenario);
     const Summary ref = summarize(ref_setting, ref_scenario, ref_run, nullptr, nullptr);
     Summary ref_row = ref;  // the reference against itself: zero error by definition
     ref_row.max_error.fill(0.0);
     ref_row.max_error_angles_positions = ref_row.max_error_rates = 0.0;
     ref_row.rms_position_error_change = 0.0;
-    print_row(ref_row, event);
+    if (!common.quiet) print_row(ref_row, event);
     if (!ref.ok()) throw std::runtime_error("the reference run failed (" + ref.status.text() + "): no accuracy to report");
     {
       Attributes attrs = ensemble::run_attributes(ref_scenario, ref_run);
@@ -264,6 +268,7 @@ int main(int argc, char** argv) {
       std::size_t finished = 0;
       ensemble::for_each_index(settings.size(), threads, [&](std::size_t i) {
         computed[i] = simulate(with_setting(base.scenario, settings[i]), RunOptions{.record_steps = true});
+        if (common.quiet) return;
         const std::lock_guard lock(print);
         fmt::print(stderr, "[{}/{}] {}: {}\n", ++finished, settings.size(), run_name(settings[i]),
                    computed[i].status.text());
@@ -274,7 +279,7 @@ int main(int argc, char** argv) {
       const Scenario sc = with_setting(base.scenario, setting);
       RunResult run = threads > 1 ? std::move(computed[k]) : run_with_progress(run_name(setting), sc);
       summaries.push_back(summarize(setting, sc, run, &ref_run, &ref));
-      print_row(summaries.back(), event);
+      if (!common.quiet) print_row(summaries.back(), event);
       Attributes attrs = ensemble::run_attributes(sc, run);
       for (auto& a : study_attributes(summaries.back())) attrs.push_back(std::move(a));
       write_run(results, summaries.back().name, run, attrs, event);
@@ -283,9 +288,11 @@ int main(int argc, char** argv) {
       run.step_surface = Table{};
       runs.push_back(std::move(run));
     }
-    print_legend(ref, event);
     const Verdict conclusion = verdict({summaries, runs, ref, ref_run, ref_scenario, integrators, event});
-    fmt::print("\n{}", conclusion.text);
+    if (!common.quiet) {
+      print_legend(ref, event);
+      fmt::print("\n{}", conclusion.text);
+    }
 
     Attributes file_attrs = ensemble::program_file_attributes(base, "integrator_study");
     file_attrs.emplace_back("study.integrators", fmt::format("{}", fmt::join(integrators, ",")));
@@ -300,10 +307,10 @@ int main(int argc, char** argv) {
     file_attrs.emplace_back("study.reference_outlier", static_cast<long>(conclusion.reference_outlier));
     results.set_file_attributes(file_attrs);
     results.commit();
-    fmt::print("\nwrote {} (/runs/reference and /runs/<run> above)\n", out.string());
+    if (!common.quiet) fmt::print("\nwrote {} (/runs/reference and /runs/<run> above)\n", out.string());
 
-    if (!common.no_plots && launch_plot("plot_integrator_study.py", {out.string(), "--out", figures.string()}) ==
-                         PlotOutcome::kFailed)
+    if (!common.no_plots && launch_plot("plot_integrator_study.py", {out.string(), "--out", figures.string()},
+                                        common.quiet) == PlotOutcome::kFailed)
       return kExitRunFailed;
     return kExitOk;
   });

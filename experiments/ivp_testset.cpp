@@ -219,10 +219,10 @@ std::string selection_text(const std::vector<const TestProblem*>& problems,
 
 // ---- plots ----------------------------------------------------------------------
 
-void draw_plots(const fs::path& h5_file, const fs::path& plot_dir) {
-  if (quadsim::cli::launch_plot("plot_ivp_testset.py", {h5_file.string(), "--out", plot_dir.string()}) ==
-      quadsim::cli::PlotOutcome::kDrawn)
-    fmt::print("plots: {}\n", plot_dir.string());
+void draw_plots(const fs::path& h5_file, const fs::path& plot_dir, bool quiet) {
+  const quadsim::cli::PlotOutcome outcome =
+      quadsim::cli::launch_plot("plot_ivp_testset.py", {h5_file.string(), "--out", plot_dir.string()}, quiet);
+  if (outcome == quadsim::cli::PlotOutcome::kDrawn && !quiet) fmt::print("plots: {}\n", plot_dir.string());
 }
 
 // ---- main -------------------------------------------------------------------------
@@ -255,8 +255,9 @@ int run(int argc, char** argv) {
   texts.out = "HDF5 output file (default results/ivp_testset.h5; missing folders are created)";
   texts.overwrite = "replace an existing output file";
   texts.no_plots = "do not draw the work-precision plots";
+  texts.quiet = quadsim::cli::kStudyQuiet;
   using namespace quadsim::cli;
-  add_common_options(app, common, kOut | kOverwrite | kNoPlots, texts);
+  add_common_options(app, common, kOut | kOverwrite | kNoPlots | kQuiet, texts);
   app.add_option("--max-steps", max_steps, "step budget of one run (explicit methods on stiff problems exhaust it)")
       ->capture_default_str();
   app.add_option("--rk4-k-min", rk4_k_min, "rk4 steps h = (t_end - t0) / 2^k from this k")->capture_default_str();
@@ -318,8 +319,10 @@ int run(int argc, char** argv) {
   const std::string header = fmt::format("{:<10} {:<11} {:>9} {:>9} {:<16} {:>6} {:>6} {:>9} {:>6} {:>8} {:>9}",
                                          "problem", "integrator", "rtol", "h", "status", "scd", "mescd",
                                          "rhs", "jac", "steps", "wall_s");
-  fmt::print("{}\n{}\n", header, std::string(header.size(), '-'));
-  std::fflush(stdout);
+  if (!common.quiet) {
+    fmt::print("{}\n{}\n", header, std::string(header.size(), '-'));
+    std::fflush(stdout);
+  }
 
   Results results;
   for (const TestProblem* problem : problems) {
@@ -334,25 +337,27 @@ int run(int argc, char** argv) {
       }
       for (const auto& [rtol, h] : settings) {
         const RunRecord r = run_one(*problem, integrator, rtol, h, max_steps);
+        results[problem][integrator].push_back(r);
+        if (common.quiet) continue;
         fmt::print("{:<10} {:<11} {:>9} {:>9} {:<16} {:>6} {:>6} {:>9} {:>6} {:>8} {:>9.3g}\n", problem->name,
                    integrator, format_or_dash(r.rtol, "{:.1e}"), format_or_dash(r.h, "{:.2e}"),
                    format_status(r.status), format_or_dash(r.scd, "{:.2f}"), format_or_dash(r.mescd, "{:.2f}"),
                    r.rhs_evals, r.jacobian_evals, format_count(r.steps), r.wall_time_s);
         std::fflush(stdout);
-        results[problem][integrator].push_back(r);
       }
     }
   }
   const std::chrono::duration<double> elapsed = std::chrono::steady_clock::now() - start;
 
   write_results(out_path, common.overwrite, results, configuration, max_steps, command_line);
-  fmt::print("\n{} runs in {:.1f} s; results: {}\n", [&] {
-    std::size_t n = 0;
-    for (const auto& [p, m] : results)
-      for (const auto& [i, runs] : m) n += runs.size();
-    return n;
-  }(), elapsed.count(), out_path.string());
-  if (!common.no_plots) draw_plots(out_path, plot_dir);
+  if (!common.quiet)
+    fmt::print("\n{} runs in {:.1f} s; results: {}\n", [&] {
+      std::size_t n = 0;
+      for (const auto& [p, m] : results)
+        for (const auto& [i, runs] : m) n += runs.size();
+      return n;
+    }(), elapsed.count(), out_path.string());
+  if (!common.no_plots) draw_plots(out_path, plot_dir, common.quiet);
   return 0;
 }
 

@@ -78,7 +78,7 @@ int main(int argc, char** argv) {
   texts.set = "override one key for every run, e.g. --set integrator.rtol=1e-8 (repeatable)";
   texts.out = "results file (default results/paper.h5; missing folders are created)";
   add_common_options(app, common,
-                     kConfigFile | kSet | kOut | kFigures | kOverwrite | kCompression | kNoPlots, texts);
+                     kConfigFile | kSet | kOut | kFigures | kOverwrite | kCompression | kNoPlots | kQuiet, texts);
   app.add_option("--threads", threads, "runs at once (default: the available cores; 1: one after the other, with a "
                                        "progress line on a terminal)")
       ->check(positive_number());
@@ -110,13 +110,13 @@ int main(int argc, char** argv) {
 
     bool all_ok = true;
     if (threads == 1) {
-      const bool show_progress = progress_wanted(false);
+      const bool show_progress = progress_wanted(common.quiet);
       for (std::size_t i = 0; i < runs.size(); ++i) {
         auto& r = runs[i];
         const std::string label = fmt::format("[{}/{}] {}", i + 1, runs.size(), r.name);
         // On a terminal the progress line shows the run while it goes; elsewhere (a log)
         // its name comes first, so that a long run is seen to be under way.
-        if (!show_progress) {
+        if (!show_progress && !common.quiet) {
           fmt::print("{} ... ", label);
           std::fflush(stdout);
         }
@@ -125,6 +125,7 @@ int main(int argc, char** argv) {
           // Accepted steps recorded: the control zoom is drawn from them, not the 0.01 s grid.
           r.result = simulate(r.scenario, RunOptions{.record_steps = true, .progress = progress.clock()});
         }
+        if (common.quiet) continue;
         fmt::print("{}{} ({} steps, {:.2f} s)\n", show_progress ? label + " ... " : std::string(),
                    r.result.status.text(), r.result.stats.steps, r.result.stats.wall_time_s);
         for (const std::string& w : r.result.warnings) fmt::print("  warning: {}\n", w);
@@ -137,6 +138,7 @@ int main(int argc, char** argv) {
       ensemble::for_each_index(runs.size(), threads, [&](std::size_t i) {
         auto& r = runs[i];
         r.result = simulate(r.scenario, RunOptions{.record_steps = true});
+        if (common.quiet) return;
         const std::lock_guard lock(print);
         fmt::print("[{}/{}] {} ... {} ({} steps, {:.2f} s)\n", ++finished, runs.size(), r.name, r.result.status.text(),
                    r.result.stats.steps, r.result.stats.wall_time_s);
@@ -152,11 +154,14 @@ int main(int argc, char** argv) {
     results.set_file_attributes(file_attrs);
     for (const auto& r : runs) ensemble::write_run(results, r.name, r.scenario, r.result);
     results.commit();
-    print_table(runs, std::cout);
-    fmt::print("wrote {} (runs: /runs/<name> above)\n", out.string());
+    if (!common.quiet) {
+      print_table(runs, std::cout);
+      fmt::print("wrote {} (runs: /runs/<name> above)\n", out.string());
+    }
     for (const auto& r : runs) report_failure("paper_reproduction", r.name, r.result);
 
-    if (!common.no_plots && launch_plot("plot_paper.py", {out.string(), "--out", figures.string()}) == PlotOutcome::kFailed)
+    if (!common.no_plots &&
+        launch_plot("plot_paper.py", {out.string(), "--out", figures.string()}, common.quiet) == PlotOutcome::kFailed)
       return kExitRunFailed;
     return all_ok ? kExitOk : kExitRunFailed;
   });

@@ -16,7 +16,7 @@ add_dependencies(test_results_file quadsim_git_commit)
 add_dependencies(test_cli simulate)
 add_dependencies(test_integrator_study integrator_study)
 add_dependencies(test_chattering_study chattering_study)
-add_dependencies(test_binaries paper_reproduction ivp_testset)
+add_dependencies(test_binaries paper_reproduction ivp_testset integrator_study chattering_study)
 add_dependencies(test_sweep sweep)
 add_dependencies(test_writers sweep simulate paper_reproduction integrator_study chattering_study)
 

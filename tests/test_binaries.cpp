@@ -1,5 +1,5 @@
 // paper_reproduction and ivp_testset as a user runs them: results files, exit codes,
-// and nothing written on bad input.
+// and nothing written on bad input; -q of the four programs of docs/cli.md §3-§6.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -77,6 +77,70 @@ TEST_F(BinariesTest, IvpTestsetBadInputWritesNothing) {
   std::ofstream(dir_ / "no") << "";
   const auto o = run_binary("ivp_testset", "--problem hires --no-plots --out " + (dir_ / "no" / "ivp.h5").string());
   EXPECT_EQ(o.exit_code, 2) << o.text;
+}
+
+// -q (docs/cli.md §1): the same file, exit code 0, and nothing on stdout or stderr,
+// where without it the program prints its table. run_shell merges both streams.
+struct QuietCase {
+  std::string program, args, file_member, loud_marker;
+};
+
+void PrintTo(const QuietCase& c, std::ostream* os) { *os << c.program << " " << c.args; }
+
+class QuietTest : public BinariesTest, public ::testing::WithParamInterface<QuietCase> {};
+
+TEST_P(QuietTest, PrintsNothingAndWritesTheSameFile) {
+  const QuietCase& c = GetParam();
+  const fs::path quiet = dir_ / "quiet.h5", loud = dir_ / "loud.h5";
+  const auto q = run_binary(c.program, c.args + " -q --out " + quiet.string());
+  EXPECT_EQ(q.exit_code, 0) << q.text;
+  EXPECT_EQ(q.text, "");
+  const auto l = run_binary(c.program, c.args + " --out " + loud.string());
+  ASSERT_EQ(l.exit_code, 0) << l.text;
+  EXPECT_NE(l.text.find(c.loud_marker), std::string::npos) << l.text;
+  EXPECT_NE(l.text.find(loud.string()), std::string::npos) << "the line naming the file: " << l.text;
+  ASSERT_TRUE(fs::exists(quiet));
+  // The same runs, whatever is printed.
+  const std::vector<double> quiet_column = read_column(quiet, c.file_member);
+  EXPECT_FALSE(quiet_column.empty());
+  EXPECT_EQ(quiet_column, read_column(loud, c.file_member));
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Binaries, QuietTest,
+    ::testing::Values(
+        QuietCase{"paper_reproduction", "--no-plots --threads 1 --set scenario.t_final=1",
+                  "/runs/adaptive_integral/steps/t", "adaptive_integral"},
+        QuietCase{"paper_reproduction", "--no-plots --threads 2 --set scenario.t_final=1", "/runs/nominal/steps/t",
+                  "nominal_sign_event"},
+        QuietCase{"integrator_study",
+                  "--integrators rk45 --rtols 1e-4 --rk4-steps 1e-3 --set scenario.t_final=1 --no-plots",
+                  "/runs/reference/steps/t", "err ang"},
+        QuietCase{"integrator_study",
+                  "--integrators rk45,rk4 --rtols 1e-4 --rk4-steps 1e-3 --threads 2 --set scenario.t_final=1 "
+                  "--no-plots",
+                  "/runs/reference/steps/t", "rk4"},
+        QuietCase{"chattering_study", "--quick --no-plots", "/summary/steps", "| reaching law |"},
+        QuietCase{"ivp_testset", "--problem arenstorf --integrator rk45 --rtol 1e-4 --no-plots",
+                  "/problems/arenstorf/rk45/scd", "arenstorf"}),
+    [](const ::testing::TestParamInfo<QuietCase>& info) {
+      return info.param.program + std::to_string(info.index);
+    });
+
+TEST_F(BinariesTest, QuietFailedRunKeepsItsLine) {
+  // paper_reproduction reports a run that ended early on stderr, -q or not (exit code 1).
+  const auto o = run_binary("paper_reproduction", "--no-plots --no-event-run --set scenario.t_final=1 "
+                                                  "--set integrator.max_steps=10 -q --out " +
+                                                      (dir_ / "p.h5").string());
+  EXPECT_EQ(o.exit_code, 1) << o.text;
+  EXPECT_EQ(o.text.find("[1/4]"), std::string::npos) << o.text;
+  EXPECT_EQ(o.text.find("rms e_x"), std::string::npos) << "no table: " << o.text;
+  std::size_t lines = 0;
+  for (const char ch : o.text) lines += ch == '\n';
+  EXPECT_EQ(lines, 4u) << o.text;
+  EXPECT_NE(o.text.find("paper_reproduction: run 'adaptive_integral' ended early: cvode_bdf: MAX_STEPS"),
+            std::string::npos)
+      << o.text;
 }
 
 }  // namespace

@@ -50,6 +50,11 @@ struct OptionTexts {
   std::string quiet = "print nothing but errors (a run that fails still gets one line on stderr)";
 };
 
+// -q of the studies (integrator_study, chattering_study, ivp_testset), whose runs that end
+// early are results and not failures (docs/cli.md §1).
+inline constexpr const char* kStudyQuiet =
+    "print nothing but errors (a run that ends early is a result: its status is in the file)";
+
 // Adds the chosen options to the program's command line, into `options`; `out` keeps the
 // value it has as the default.
 void add_common_options(CLI::App& app, CommonOptions& options, unsigned which, const OptionTexts& texts = {});
