@@ -14,6 +14,7 @@
 #include <string_view>
 #include <system_error>
 #include <unordered_map>
+#include <unordered_set>
 
 #include <fmt/format.h>
 
@@ -329,6 +330,69 @@ std::pair<std::string, std::string> parent_and_name(const std::string& object_pa
   return {slash == 0 ? std::string("/") : object_path.substr(0, slash), object_path.substr(slash + 1)};
 }
 
+// ---- dimension scales ----------------------------------------------------------------
+
+// The attributes of HDF5's dimension scales (docs/results_format.md §8), laid out as the
+// high-level library's H5DSset_scale and H5DSattach_scale lay them out (HDF5 1.10), but
+// each written once: H5DSattach_scale, per dataset and axis, reads and rewrites the
+// dataset's DIMENSION_LIST and reads, deletes and recreates the scale's REFERENCE_LIST
+// one entry longer, after checks that open and compare both objects (docs/performance.md
+// §11). h5py, xarray and the H5DS functions read them the same.
+
+// A scale's CLASS and NAME: fixed-length ASCII strings, null-terminated, of the text's
+// length plus one, scalar (H5LT_set_attribute_string).
+void write_fixed_string(hid_t object, const char* name, const std::string& text, hid_t scalar_space,
+                        const std::string& object_where) {
+  const AttributeWhere where{object_where, name};
+  const TypeHandle type(check_id(H5Tcopy(H5T_C_S1), "H5Tcopy", where));
+  check_status(H5Tset_size(type.get(), text.size() + 1), "H5Tset_size", where);
+  check_status(H5Tset_strpad(type.get(), H5T_STR_NULLTERM), "H5Tset_strpad", where);
+  // A scale made again (H5DSset_scale replaces both attributes) finds the names taken.
+  const AttributeHandle attr = create_attribute(object, name, type.get(), scalar_space, false, where);
+  check_status(H5Awrite(attr.get(), type.get(), text.c_str()), "H5Awrite", where);
+}
+
+// An entry of a scale's REFERENCE_LIST: a dataset attached to it and the axis (H5DS's
+// ds_list_t; the file type is this struct's, 16 bytes, the axis a native int).
+struct ReferenceListEntry {
+  hobj_ref_t dataset;
+  int axis;
+};
+
+hobj_ref_t object_reference(hid_t object, const std::string& where) {
+  hobj_ref_t reference = 0;
+  check_status(H5Rcreate(&reference, object, ".", H5R_OBJECT, -1), "H5Rcreate", where);
+  return reference;
+}
+
+// DIMENSION_LIST: one variable-length array of object references per axis, the scales
+// attached to it.
+void write_dimension_list(hid_t dataset, std::vector<hobj_ref_t> scales, const std::string& dataset_where) {
+  const AttributeWhere where{dataset_where, "DIMENSION_LIST"};
+  const TypeHandle type(check_id(H5Tvlen_create(H5T_STD_REF_OBJ), "H5Tvlen_create", where));
+  const hsize_t rank = scales.size();
+  const DataspaceHandle space(check_id(H5Screate_simple(1, &rank, nullptr), "H5Screate_simple", where));
+  std::vector<hvl_t> axes(scales.size());
+  for (std::size_t axis = 0; axis < scales.size(); ++axis)
+    axes[axis] = {1, &scales[axis]};
+  const AttributeHandle attr = create_attribute(dataset, "DIMENSION_LIST", type.get(), space.get(), false, where);
+  check_status(H5Awrite(attr.get(), type.get(), axes.data()), "H5Awrite", where);
+}
+
+// REFERENCE_LIST: the datasets attached to the scale, in the order attached.
+void write_reference_list(hid_t scale, const std::vector<ReferenceListEntry>& entries, const std::string& scale_where) {
+  const AttributeWhere where{scale_where, "REFERENCE_LIST"};
+  const TypeHandle type(check_id(H5Tcreate(H5T_COMPOUND, sizeof(ReferenceListEntry)), "H5Tcreate", where));
+  check_status(H5Tinsert(type.get(), "dataset", HOFFSET(ReferenceListEntry, dataset), H5T_STD_REF_OBJ), "H5Tinsert",
+               where);
+  check_status(H5Tinsert(type.get(), "dimension", HOFFSET(ReferenceListEntry, axis), H5T_NATIVE_INT), "H5Tinsert",
+               where);
+  const hsize_t n = entries.size();
+  const DataspaceHandle space(check_id(H5Screate_simple(1, &n, nullptr), "H5Screate_simple", where));
+  const AttributeHandle attr = create_attribute(scale, "REFERENCE_LIST", type.get(), space.get(), false, where);
+  check_status(H5Awrite(attr.get(), type.get(), entries.data()), "H5Awrite", where);
+}
+
 // Whether every component of an absolute path exists (H5Lexists needs the parents).
 bool path_exists(hid_t file, const std::string& object_path, const std::string& where) {
   if (object_path == "/") return true;
@@ -378,7 +442,7 @@ struct ResultsFile::Impl {
   // Datasets appended to, kept open from their creation (or first append) until commit:
   // a run appends to each of its datasets once per chunk, and opening one by its path
   // costs more than writing a chunk of rows (docs/performance.md §8). Also the datasets
-  // given dimension scales (Impl::dataset).
+  // given dimension scales (Impl::dataset) and the string columns (write_column).
   std::unordered_map<std::string, DatasetHandle> appending;
   // The groups datasets were written into, kept open until commit, and the one access
   // property list of the appended datasets: a run creates seven datasets in one group,
@@ -390,6 +454,14 @@ struct ResultsFile::Impl {
   // string type is also that of the file's string datasets and of their rows.
   TypeHandle string_type;
   DataspaceHandle scalar_space;
+  // Dimension scales (docs/results_format.md §8): the datasets made scales, those given
+  // theirs, and the attachments (a dataset and its scale per axis) whose DIMENSION_LIST
+  // and REFERENCE_LIST attributes are not written yet. They are written together at the
+  // next flush or the commit (write_dimension_lists), each attribute once.
+  std::unordered_set<std::string> scales;
+  std::unordered_set<std::string> attached;
+  std::vector<std::pair<std::string, std::vector<std::string>>> attachments;
+  std::unordered_set<std::string> listed_scales;  // their REFERENCE_LIST written
 
   AttributeTypes attribute_types() {
     if (!string_type.valid()) {
@@ -446,10 +518,10 @@ struct ResultsFile::Impl {
     return id;
   }
 
-  // The dataset at dataset_path for its dimension scales: the handle kept for appending,
-  // else the dataset opened below its parent group and kept open until commit with the
-  // others (a table's column names are a scale, the scale of its units, and attached to
-  // the table: opened once).
+  // The dataset at dataset_path for its dimension scales: the handle kept for appending
+  // or since write_column, else the dataset opened below its parent group and kept open
+  // until commit with the others (a table's column names are a scale, the scale of its
+  // units, and attached to the table: opened once).
   hid_t dataset(const std::string& dataset_path, const std::string& where) {
     const auto found = appending.find(dataset_path);
     if (found != appending.end()) return found->second.get();
@@ -461,6 +533,51 @@ struct ResultsFile::Impl {
   }
 
   std::string where(std::string_view object) const { return location(final_path, object); }
+
+  void write_dimension_lists() {
+    if (attachments.empty()) return;
+    // A scale attached to before the last flush has its REFERENCE_LIST: extended by
+    // H5DSattach_scale, which reads it back, as are the lists of the other attachments.
+    const bool extends = std::any_of(attachments.begin(), attachments.end(), [&](const auto& attachment) {
+      return std::any_of(attachment.second.begin(), attachment.second.end(),
+                         [&](const std::string& scale) { return listed_scales.contains(scale); });
+    });
+    if (extends) {
+      for (const auto& [dataset_path, scale_paths] : attachments)
+        for (std::size_t axis = 0; axis < scale_paths.size(); ++axis)
+          if (H5DSattach_scale(dataset(dataset_path, where(dataset_path)), dataset(scale_paths[axis], where(scale_paths[axis])),
+                               static_cast<unsigned>(axis)) < 0)
+            fail("H5DSattach_scale", fmt::format("{} (axis {}, scale {})", where(dataset_path), axis, scale_paths[axis]));
+    } else {
+      // The scales in the order first attached to, each with its datasets in the order
+      // attached: H5DSattach_scale's order.
+      std::vector<std::pair<std::string, std::vector<ReferenceListEntry>>> references;
+      std::unordered_map<std::string, hobj_ref_t> scale_references;
+      for (const auto& [dataset_path, scale_paths] : attachments) {
+        const std::string dataset_where = where(dataset_path);
+        const hobj_ref_t dataset_reference = object_reference(dataset(dataset_path, dataset_where), dataset_where);
+        std::vector<hobj_ref_t> axes;
+        for (std::size_t axis = 0; axis < scale_paths.size(); ++axis) {
+          const std::string& scale = scale_paths[axis];
+          auto found = scale_references.find(scale);
+          if (found == scale_references.end()) {
+            const std::string scale_where = where(scale);
+            found = scale_references.emplace(scale, object_reference(dataset(scale, scale_where), scale_where)).first;
+            references.emplace_back(scale, std::vector<ReferenceListEntry>{});
+          }
+          axes.push_back(found->second);
+          const auto entries = std::find_if(references.begin(), references.end(),
+                                            [&](const auto& r) { return r.first == scale; });
+          entries->second.push_back({dataset_reference, static_cast<int>(axis)});
+        }
+        write_dimension_list(dataset(dataset_path, dataset_where), std::move(axes), dataset_where);
+      }
+      for (const auto& [scale, entries] : references)
+        write_reference_list(dataset(scale, where(scale)), entries, where(scale));
+    }
+    for (const auto& attachment : attachments) listed_scales.insert(attachment.second.begin(), attachment.second.end());
+    attachments.clear();
+  }
 
   void require_open(std::string_view operation) const {
     if (committed || !file.valid())
@@ -584,7 +701,7 @@ void ResultsFile::write_column(const std::string& dataset_path, const Column& co
   std::vector<const char*> pointers;
   for (const std::string& text : strings) pointers.push_back(text.c_str());
   const hid_t type = impl_->utf8_type();
-  const DatasetHandle ds(check_id(
+  DatasetHandle ds(check_id(
       H5Dcreate2(group, name.c_str(), type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
       "H5Dcreate2", where));
   if (n > 0)
@@ -592,6 +709,9 @@ void ResultsFile::write_column(const std::string& dataset_path, const Column& co
                           pointers.data()),
                  "H5Dwrite", where);
   write_attributes(ds.get(), attributes, where, impl_->attribute_types(), true);
+  // Kept open until the commit (Impl::dataset): a table's column names and units become
+  // its dimension scale and coordinate (docs/results_format.md §8) right after.
+  impl_->appending.emplace(dataset_path, std::move(ds));
 }
 
 void ResultsFile::create_appendable(const std::string& dataset_path, ElementType type, std::size_t cols,
@@ -681,8 +801,13 @@ void ResultsFile::make_dimension_scale(const std::string& dataset_path) {
   impl_->require_open("make_dimension_scale");
   silence_hdf5_errors();
   const std::string where = impl_->where(dataset_path);
-  const std::string name = parent_and_name(dataset_path).second;
-  check_status(H5DSset_scale(impl_->dataset(dataset_path, where), name.c_str()), "H5DSset_scale", where);
+  if (impl_->attached.contains(dataset_path))  // as H5DSset_scale: a scale has no scales
+    throw ResultsFileError(fmt::format("dataset {} has dimension scales: it cannot be one", where));
+  const hid_t dataset = impl_->dataset(dataset_path, where);
+  const hid_t scalar = impl_->attribute_types().scalar_space;
+  write_fixed_string(dataset, "CLASS", "DIMENSION_SCALE", scalar, where);
+  write_fixed_string(dataset, "NAME", parent_and_name(dataset_path).second, scalar, where);
+  impl_->scales.insert(dataset_path);
 }
 
 void ResultsFile::attach_dimension_scales(const std::string& dataset_path,
@@ -695,16 +820,24 @@ void ResultsFile::attach_dimension_scales(const std::string& dataset_path,
   if (scale_paths.size() != rank)
     throw ResultsFileError(fmt::format("dataset {} has {} dimensions: {} scales given, expected one per dimension",
                                        where, rank, scale_paths.size()));
-  for (std::size_t axis = 0; axis < rank; ++axis) {
-    const hid_t scale = impl_->dataset(scale_paths[axis], impl_->where(scale_paths[axis]));
-    if (H5DSattach_scale(dataset, scale, static_cast<unsigned>(axis)) < 0)
-      fail("H5DSattach_scale", fmt::format("{} (axis {}, scale {})", where, axis, scale_paths[axis]));
+  if (impl_->scales.contains(dataset_path))
+    throw ResultsFileError(fmt::format("dataset {} is a dimension scale: it cannot have scales", where));
+  if (impl_->attached.contains(dataset_path))
+    throw ResultsFileError(fmt::format("dataset {} already has its dimension scales", where));
+  for (const std::string& scale : scale_paths) {
+    impl_->dataset(scale, impl_->where(scale));  // it exists
+    if (!impl_->scales.contains(scale))
+      throw ResultsFileError(fmt::format("{} (for {}) is not a dimension scale", impl_->where(scale), where));
   }
+  // Written with the others at the next flush or the commit (Impl::write_dimension_lists).
+  impl_->attachments.emplace_back(dataset_path, scale_paths);
+  impl_->attached.insert(dataset_path);
 }
 
 void ResultsFile::flush() {
   impl_->require_open("flush");
   silence_hdf5_errors();
+  impl_->write_dimension_lists();
   check_status(H5Fflush(impl_->file.get(), H5F_SCOPE_GLOBAL), "H5Fflush", impl_->where("/"));
 }
 
@@ -719,6 +852,7 @@ void ResultsFile::commit() {
   impl_->require_open("commit");
   silence_hdf5_errors();
   const std::string where = impl_->where("/");
+  impl_->write_dimension_lists();
   // The datasets first: the file closes (and is complete on disk) only with its last object.
   impl_->appending.clear();
   impl_->parents.clear();

@@ -116,7 +116,8 @@ class ResultsFile {
   // engine reads; docs/results_format.md §8). make_dimension_scale: an existing 1-D
   // dataset becomes the scale of the dimension named after it (its last path component).
   // attach_dimension_scales: scale_paths[i] (a scale) labels axis i of the dataset, one
-  // per axis.
+  // per axis, once per dataset. The attributes recording the attachments are written
+  // together at the next flush() or the commit(), each once.
   void make_dimension_scale(const std::string& dataset_path);
   void attach_dimension_scales(const std::string& dataset_path, const std::vector<std::string>& scale_paths);
 

@@ -1,10 +1,10 @@
 #include "quadsim/bench/bare_hdf5/bare_hdf5_writer.hpp"
 
 #include <hdf5.h>
-#include <H5DSpublic.h>
 
 #include <algorithm>
 #include <cstdio>
+#include <cstring>
 #include <stdexcept>
 #include <variant>
 
@@ -47,6 +47,66 @@ void write_attributes(hid_t object, const Attributes& attributes, hid_t string_t
     H5Aclose(attribute);
     checked(status, "H5Awrite");
   }
+}
+
+// The dimension scales' attributes (docs/results_format.md §8) written as ResultsFile
+// writes them, each once, laid out as HDF5's H5DSset_scale and H5DSattach_scale do
+// (docs/performance.md §11). CLASS and NAME: null-terminated fixed-length ASCII strings.
+void write_fixed_string(hid_t object, const char* name, const char* text, hid_t scalar) {
+  const hid_t type = checked(H5Tcopy(H5T_C_S1), "H5Tcopy");
+  H5Tset_size(type, std::strlen(text) + 1);
+  H5Tset_strpad(type, H5T_STR_NULLTERM);
+  const hid_t attribute = H5Acreate2(object, name, type, scalar, H5P_DEFAULT, H5P_DEFAULT);
+  const herr_t status = attribute >= 0 ? H5Awrite(attribute, type, text) : -1;
+  if (attribute >= 0) H5Aclose(attribute);
+  H5Tclose(type);
+  checked(status, "H5Awrite");
+}
+
+void set_scale(hid_t dataset, const char* name, hid_t scalar) {
+  write_fixed_string(dataset, "CLASS", "DIMENSION_SCALE", scalar);
+  write_fixed_string(dataset, "NAME", name, scalar);
+}
+
+hobj_ref_t reference(hid_t object) {
+  hobj_ref_t ref = 0;
+  checked(H5Rcreate(&ref, object, ".", H5R_OBJECT, -1), "H5Rcreate");
+  return ref;
+}
+
+// DIMENSION_LIST: per axis, the scales attached to it (variable-length, object references).
+void write_dimension_list(hid_t dataset, std::vector<hobj_ref_t> scales) {
+  std::vector<hvl_t> axes;
+  for (hobj_ref_t& scale : scales) axes.push_back({1, &scale});
+  const hsize_t rank = axes.size();
+  const hid_t type = checked(H5Tvlen_create(H5T_STD_REF_OBJ), "H5Tvlen_create");
+  const hid_t space = checked(H5Screate_simple(1, &rank, nullptr), "H5Screate_simple");
+  const hid_t attribute = H5Acreate2(dataset, "DIMENSION_LIST", type, space, H5P_DEFAULT, H5P_DEFAULT);
+  const herr_t status = attribute >= 0 ? H5Awrite(attribute, type, axes.data()) : -1;
+  if (attribute >= 0) H5Aclose(attribute);
+  H5Sclose(space);
+  H5Tclose(type);
+  checked(status, "H5Awrite");
+}
+
+// REFERENCE_LIST: the datasets attached to the scale and their axes (H5DS's ds_list_t).
+struct ReferenceListEntry {
+  hobj_ref_t dataset;
+  int axis;
+};
+
+void write_reference_list(hid_t scale, const std::vector<ReferenceListEntry>& entries) {
+  const hid_t type = checked(H5Tcreate(H5T_COMPOUND, sizeof(ReferenceListEntry)), "H5Tcreate");
+  H5Tinsert(type, "dataset", HOFFSET(ReferenceListEntry, dataset), H5T_STD_REF_OBJ);
+  H5Tinsert(type, "dimension", HOFFSET(ReferenceListEntry, axis), H5T_NATIVE_INT);
+  const hsize_t n = entries.size();
+  const hid_t space = checked(H5Screate_simple(1, &n, nullptr), "H5Screate_simple");
+  const hid_t attribute = H5Acreate2(scale, "REFERENCE_LIST", type, space, H5P_DEFAULT, H5P_DEFAULT);
+  const herr_t status = attribute >= 0 ? H5Awrite(attribute, type, entries.data()) : -1;
+  if (attribute >= 0) H5Aclose(attribute);
+  H5Sclose(space);
+  H5Tclose(type);
+  checked(status, "H5Awrite");
 }
 
 }  // namespace
@@ -120,24 +180,33 @@ void BareHdf5Writer::begin(const RunResult& layout) {
     return dataset;
   };
   create("t", 0, table_attributes(time_columns(), "t"));
-  checked(H5DSset_scale(datasets_[0], "t"), "H5DSset_scale");
+  set_scale(datasets_[0], "t", scalar_);
+  const hobj_ref_t t = reference(datasets_[0]);
+  std::vector<ReferenceListEntry> t_references;
   for (const auto& [name, table] : kGridTables) {
     const Table& columns = layout.*table;
     const std::string column_name = column_dimension(name);
     const hid_t column = strings(column_name, columns.columns);
-    checked(H5DSset_scale(column, column_name.c_str()), "H5DSset_scale");
+    set_scale(column, column_name.c_str(), scalar_);
+    const hobj_ref_t column_reference = reference(column);
+    std::vector<ReferenceListEntry> column_references;
     Attributes attributes = table_attributes(columns, name);
     if (!columns.units.empty()) {
       const hid_t units = strings(unit_coordinate(name), columns.units);
-      checked(H5DSattach_scale(units, column, 0), "H5DSattach_scale");
+      column_references.push_back({reference(units), 0});
+      write_dimension_list(units, {column_reference});
       H5Dclose(units);
       attributes.emplace_back("coordinates", unit_coordinate(name));
     }
     create(name, columns.cols(), attributes);
-    checked(H5DSattach_scale(datasets_.back(), datasets_[0], 0), "H5DSattach_scale");
-    checked(H5DSattach_scale(datasets_.back(), column, 1), "H5DSattach_scale");
+    const hobj_ref_t table_reference = reference(datasets_.back());
+    write_dimension_list(datasets_.back(), {t, column_reference});
+    t_references.push_back({table_reference, 0});
+    column_references.push_back({table_reference, 1});
+    write_reference_list(column, column_references);
     H5Dclose(column);
   }
+  write_reference_list(datasets_[0], t_references);
   H5Pclose(dapl);
   H5Pclose(dcpl);
 }

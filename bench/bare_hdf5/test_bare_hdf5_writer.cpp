@@ -245,4 +245,185 @@ TEST(BareHdf5Writer, WritesTheFileOfTheEnginesRunStreamWriter) {
   fs::remove_all(dir);
 }
 
+// The dimension scales' attributes are written by hand, each once (docs/performance.md
+// §11). A copy of each file has them remade by the high-level library: every scale's
+// CLASS and NAME by H5DSset_scale, every attachment by H5DSattach_scale. The two must
+// agree as the H5DS functions see them (H5DSis_attached for every dataset, scale and
+// axis, H5DSget_num_scales, H5DSget_scale_name) and attribute by attribute: the same
+// types (H5Tequal), dataspaces and values.
+struct ScaleLayout {
+  std::vector<std::string> datasets, scales;
+  std::map<std::string, std::vector<std::vector<std::string>>> attached;  // dataset: per axis, its scales
+};
+
+herr_t collect_dataset_name(hid_t, const char* name, const H5O_info_t* info, void* out) {
+  if (info->type == H5O_TYPE_DATASET) static_cast<std::vector<std::string>*>(out)->push_back(std::string("/") + name);
+  return 0;
+}
+
+herr_t collect_scale_path(hid_t, unsigned, hid_t scale, void* out) {
+  char name[256] = "";
+  H5Iget_name(scale, name, sizeof name);
+  static_cast<std::vector<std::string>*>(out)->push_back(name);
+  return 0;
+}
+
+int rank_of(hid_t dataset) {
+  const hid_t space = H5Dget_space(dataset);
+  const int rank = H5Sget_simple_extent_ndims(space);
+  H5Sclose(space);
+  return rank;
+}
+
+ScaleLayout scale_layout(hid_t file) {
+  ScaleLayout layout;
+  std::vector<std::string> all;
+  H5Ovisit2(file, H5_INDEX_NAME, H5_ITER_INC, collect_dataset_name, &all, H5O_INFO_BASIC);
+  for (const std::string& path : all) {
+    const hid_t dataset = H5Dopen2(file, path.c_str(), H5P_DEFAULT);
+    if (H5DSis_scale(dataset) > 0) {
+      layout.scales.push_back(path);
+    } else {
+      layout.datasets.push_back(path);
+      if (H5Aexists(dataset, "DIMENSION_LIST") > 0)
+        for (int axis = 0; axis < rank_of(dataset); ++axis)
+          H5DSiterate_scales(dataset, static_cast<unsigned>(axis), nullptr, collect_scale_path,
+                             &layout.attached[path].emplace_back());
+    }
+    H5Dclose(dataset);
+  }
+  return layout;
+}
+
+// The scales of `path` remade by the high-level library in a copy of it.
+void remake_scales_with_h5ds(const fs::path& path, const fs::path& copy) {
+  fs::copy_file(path, copy, fs::copy_options::overwrite_existing);
+  const hid_t file = H5Fopen(copy.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  ASSERT_GE(file, 0) << copy;
+  const ScaleLayout layout = scale_layout(file);
+  for (const auto& [name, axes] : layout.attached) {
+    const hid_t dataset = H5Dopen2(file, name.c_str(), H5P_DEFAULT);
+    EXPECT_GE(H5Adelete(dataset, "DIMENSION_LIST"), 0) << name;
+    H5Dclose(dataset);
+  }
+  for (const std::string& name : layout.scales) {
+    const hid_t scale = H5Dopen2(file, name.c_str(), H5P_DEFAULT);
+    for (const char* attribute : {"REFERENCE_LIST", "CLASS", "NAME"}) EXPECT_GE(H5Adelete(scale, attribute), 0) << name;
+    EXPECT_GE(H5DSset_scale(scale, name.substr(name.rfind('/') + 1).c_str()), 0) << name;
+    H5Dclose(scale);
+  }
+  for (const auto& [name, axes] : layout.attached) {
+    const hid_t dataset = H5Dopen2(file, name.c_str(), H5P_DEFAULT);
+    for (std::size_t axis = 0; axis < axes.size(); ++axis)
+      for (const std::string& scale_name : axes[axis]) {
+        const hid_t scale = H5Dopen2(file, scale_name.c_str(), H5P_DEFAULT);
+        EXPECT_GE(H5DSattach_scale(dataset, scale, static_cast<unsigned>(axis)), 0) << name << " " << scale_name;
+        H5Dclose(scale);
+      }
+    H5Dclose(dataset);
+  }
+  H5Fclose(file);
+}
+
+// The file type and dataspace extent of an attribute, compared between two files.
+void expect_same_type_and_space(hid_t object, hid_t reference, const char* name, const std::string& where) {
+  const hid_t a = H5Aopen(object, name, H5P_DEFAULT), b = H5Aopen(reference, name, H5P_DEFAULT);
+  ASSERT_GE(a, 0) << where << " " << name;
+  ASSERT_GE(b, 0) << where << " " << name;
+  const hid_t type_a = H5Aget_type(a), type_b = H5Aget_type(b);
+  EXPECT_GT(H5Tequal(type_a, type_b), 0) << where << " " << name;
+  EXPECT_EQ(H5Tget_size(type_a), H5Tget_size(type_b)) << where << " " << name;
+  const hid_t space_a = H5Aget_space(a), space_b = H5Aget_space(b);
+  EXPECT_GT(H5Sextent_equal(space_a, space_b), 0) << where << " " << name;
+  H5Sclose(space_a);
+  H5Sclose(space_b);
+  H5Tclose(type_a);
+  H5Tclose(type_b);
+  H5Aclose(a);
+  H5Aclose(b);
+}
+
+void expect_scales_of_h5ds(const fs::path& path) {
+  const fs::path copy = path.parent_path() / ("h5ds_" + path.filename().string());
+  remake_scales_with_h5ds(path, copy);
+  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  const hid_t reference = H5Fopen(copy.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  const ScaleLayout layout = scale_layout(file);
+  const ScaleLayout remade = scale_layout(reference);
+  EXPECT_EQ(layout.datasets, remade.datasets) << path;
+  EXPECT_EQ(layout.scales, remade.scales) << path;
+  EXPECT_EQ(layout.attached, remade.attached) << path;
+  EXPECT_GE(layout.scales.size(), 7u) << path;  // t and the column names of the six grid tables
+  for (const std::string& name : layout.datasets) {
+    const hid_t dataset = H5Dopen2(file, name.c_str(), H5P_DEFAULT);
+    const hid_t dataset_ref = H5Dopen2(reference, name.c_str(), H5P_DEFAULT);
+    const bool has_scales = layout.attached.contains(name);
+    EXPECT_EQ(H5Aexists(dataset, "DIMENSION_LIST") > 0, H5Aexists(dataset_ref, "DIMENSION_LIST") > 0) << name;
+    if (has_scales) expect_same_type_and_space(dataset, dataset_ref, "DIMENSION_LIST", name);
+    for (int axis = 0; axis < rank_of(dataset); ++axis) {
+      const unsigned a = static_cast<unsigned>(axis);
+      EXPECT_EQ(H5DSget_num_scales(dataset, a), H5DSget_num_scales(dataset_ref, a)) << name << " axis " << axis;
+      if (has_scales) {
+        EXPECT_EQ(H5DSget_num_scales(dataset, a), 1) << name << " axis " << axis;
+      }
+      for (const std::string& scale_name : layout.scales) {
+        const hid_t scale = H5Dopen2(file, scale_name.c_str(), H5P_DEFAULT);
+        const hid_t scale_ref = H5Dopen2(reference, scale_name.c_str(), H5P_DEFAULT);
+        const htri_t attached = H5DSis_attached(dataset, scale, a);
+        EXPECT_GE(attached, 0) << name << " " << scale_name;
+        EXPECT_EQ(attached, H5DSis_attached(dataset_ref, scale_ref, a)) << name << " axis " << axis << " " << scale_name;
+        H5Dclose(scale);
+        H5Dclose(scale_ref);
+      }
+    }
+    H5Dclose(dataset);
+    H5Dclose(dataset_ref);
+  }
+  for (const std::string& name : layout.scales) {
+    const hid_t scale = H5Dopen2(file, name.c_str(), H5P_DEFAULT);
+    const hid_t scale_ref = H5Dopen2(reference, name.c_str(), H5P_DEFAULT);
+    char got[256] = "", want[256] = "";
+    EXPECT_GT(H5DSget_scale_name(scale, got, sizeof got), 0) << name;
+    H5DSget_scale_name(scale_ref, want, sizeof want);
+    EXPECT_STREQ(got, want) << name;
+    for (const char* attribute : {"CLASS", "NAME", "REFERENCE_LIST"})
+      expect_same_type_and_space(scale, scale_ref, attribute, name);
+    H5Dclose(scale);
+    H5Dclose(scale_ref);
+  }
+  H5Fclose(reference);
+  H5Fclose(file);
+  // And every attribute's value (REFERENCE_LIST's entries as the datasets and axes named).
+  const auto objects = read_objects(path), remade_objects = read_objects(copy);
+  ASSERT_EQ(objects.size(), remade_objects.size());
+  for (const auto& [name, record] : objects) {
+    ASSERT_TRUE(remade_objects.contains(name)) << name;
+    EXPECT_EQ(record.attributes, remade_objects.at(name).attributes) << name;
+  }
+}
+
+TEST(BareHdf5Writer, DimensionScalesAreThoseOfTheHighLevelLibrary) {
+  const fs::path dir = fs::temp_directory_path() / ("quadsim_bare_hdf5_scales_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const quadsim::config::LoadedConfig cfg = quadsim::config::load_config(std::nullopt, {"integrator.name=rk45"});
+  const Attributes file_attributes = quadsim::ensemble::program_file_attributes(cfg, "simulate");
+  // The engine's whole layout: events and the steps/ group too.
+  quadsim::ResultsFile results = quadsim::ResultsFile::create(dir / "engine.h5", /*overwrite=*/true);
+  results.set_file_attributes(file_attributes);
+  quadsim::RunStreamWriter engine(results, "run", true, true);
+  quadsim::bench::BareHdf5Writer bare(dir / "bare.h5", "run", file_attributes);
+  TeeSink tee(engine, bare);
+  quadsim::RunOptions options;
+  options.sink = &tee;
+  options.record_steps = true;
+  const RunResult run = quadsim::simulate(cfg.scenario, options);
+  const Attributes attributes = quadsim::ensemble::run_attributes(cfg.scenario, run);
+  engine.finish(run, attributes);
+  results.commit();
+  bare.finish(quadsim::run_group_attributes(run, attributes));
+  expect_scales_of_h5ds(dir / "engine.h5");
+  expect_scales_of_h5ds(dir / "bare.h5");
+  fs::remove_all(dir);
+}
+
 }  // namespace
