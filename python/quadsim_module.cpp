@@ -19,6 +19,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <exception>
 #include <filesystem>
 #include <future>
 #include <limits>
@@ -857,6 +858,16 @@ RunResult run_watched(const Scenario& scenario, bool record_steps, ProgressRepor
   options.stop = &stop;
   options.progress = &t_now;
   auto run = std::async(std::launch::async, [&] { return simulate(scenario, options); });
+  // Leaving by an exception (a C++ one from reporting, say) stops the run at its next step:
+  // the future's destructor, which waits for the worker, then waits a step, not the run.
+  // Destroyed before `run`.
+  struct StopOnUnwind {
+    std::atomic<bool>& stop;
+    int exceptions = std::uncaught_exceptions();
+    ~StopOnUnwind() {
+      if (std::uncaught_exceptions() > exceptions) stop = true;
+    }
+  } stop_on_unwind{stop};
   using clock = std::chrono::steady_clock;
   auto last_report = clock::now();
   while (run.wait_for(std::chrono::milliseconds(50)) != std::future_status::ready) {
@@ -913,7 +924,13 @@ Run simulate_python(const py::object& config, py::object overrides, bool record_
   }
   if (!error) return {run};
   // The run so far goes with the exception, as its attribute run.
-  py::setattr(error->value(), "run", py::cast(Run{run}));
+  // An exception that refuses the attribute (its own __setattr__, a read-only run) is
+  // raised as it is, without the run: the caller's exception is never replaced.
+  try {
+    py::setattr(error->value(), "run", py::cast(Run{run}));
+  } catch (py::error_already_set& refused) {
+    refused.discard_as_unraisable("quadsim.simulate: attaching the run so far to the exception as .run");
+  }
   if (error->matches(PyExc_KeyboardInterrupt)) {
     const py::object stream = py::module_::import("sys").attr("stderr");
     if (!stream.is_none())
@@ -1221,9 +1238,9 @@ py::object sweep_specification(const py::object& spec, std::optional<long> threa
 // (experiments/common/plotting.hpp): in $QUADSIM_SCRIPTS when set, else beside the
 // module: installed, PREFIX/share/quadsim/scripts; in the build tree, the copy in
 // build/share/quadsim/scripts (made when the module is built); never in the source tree
-// it was built from. Imported once per path (sys.modules["quadsim_plot_run"]); the
-// script selects matplotlib's Agg backend, and the caller's backend (a notebook's inline
-// one) is kept.
+// it was built from. Imported once per path (sys.modules["quadsim_plot_run"]). Its draw()
+// makes figures of its own, never pyplot's: the caller's backend (a notebook's inline one)
+// and open figures are left alone (switching the backend back and forth would close them).
 py::object plot_run_module() {
   namespace fs = std::filesystem;
   const py::module_ os = py::module_::import("os");
@@ -1264,12 +1281,9 @@ py::object plot_run_module() {
     if (py::hasattr(cached, "__file__") && cached.attr("__file__").cast<std::string>() == script->string()) return cached;
   }
   const py::module_ util = py::module_::import("importlib.util");
-  const py::module_ matplotlib = py::module_::import("matplotlib");
-  const py::object backend = matplotlib.attr("get_backend")();
   const py::object spec = util.attr("spec_from_file_location")("quadsim_plot_run", script->string());
   py::object module = util.attr("module_from_spec")(spec);
   spec.attr("loader").attr("exec_module")(module);
-  if (!matplotlib.attr("get_backend")().equal(backend)) matplotlib.attr("use")(backend);
   modules["quadsim_plot_run"] = module;
   return module;
 }
@@ -1668,7 +1682,8 @@ run_name  a file's run to draw (default: its one run, or each into out/<name>/);
 
 The script is found as the binaries find theirs: in $QUADSIM_SCRIPTS when set, else in
 PREFIX/share/quadsim/scripts beside the installed module (build/share/quadsim/scripts in
-the build tree); it needs matplotlib and h5py. The caller's matplotlib backend is kept.)doc");
+the build tree); it needs matplotlib and h5py. The caller's matplotlib backend and open
+figures are left as they are (the figures are not pyplot's).)doc");
 
   m.def("sweep", &sweep_specification, py::arg("spec"), py::arg("threads") = py::none(), py::arg("out") = py::none(),
         py::arg("progress") = false, py::arg("overwrite") = false, py::arg("resume") = false,

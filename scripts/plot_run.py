@@ -21,23 +21,24 @@ gets each run drawn into DIR/<name>/. Per run:
     events           (event-mode runs only) the switching events per channel, sliding shaded
 
 DIR/index.txt lists the figures with a one-line caption. Bad input (a missing file, one
-that is not HDF5, no /runs group, no such run) is one line on stderr and exit code 2.
+that is not HDF5, no /runs group, no such run, a run missing a dataset or a column, a
+dataset of the wrong shape) is one line on stderr and exit code 2.
 
 From Python: draw(source, out_dir, run_name=None) -> list of the PNG paths, where
 source is a results file's path or an object with a quadsim.Run's attributes (t, state,
-reference, control, surface, events, steps, ...).
+reference, control, surface, events, steps, ...). draw() makes figures of its own
+(matplotlib.figure.Figure): pyplot's open figures, the backend and rcParams are left as
+they are; only the command line selects the Agg backend.
 """
 import argparse
 import os
 import pathlib
 import sys
 
+import h5py
 import matplotlib
-
-matplotlib.use("Agg")  # non-interactive: files only
-import h5py  # noqa: E402
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import numpy as np
+from matplotlib.figure import Figure
 
 SCRIPT = "plot_run.py"
 # docs/results_format.md §2: the columns and units of a run's datasets, for sources that
@@ -54,12 +55,16 @@ UNITS = {
     "control": "N,N,N,N m",
     "surface": "rad/s,rad/s,rad/s,m/s,m/s,m/s",
 }
+# The columns the figures pick by name (the others are drawn by position).
+REQUIRED = {"state": ("x", "y", "z"), "reference": ("x_d", "y_d", "z_d")}
 CHANNELS = ("phi", "theta", "psi", "x", "y", "z")  # docs/results_format.md §3
 KINDS = ("cross", "enter_sliding", "leave_sliding")
 ZOOM_LENGTH = 1.0  # s, the default zoom window's length
 MAX_MARKERS = 1500  # accepted steps per panel up to which each gets a marker
 
-plt.rcParams.update({"font.size": 10, "axes.titlesize": 11, "legend.fontsize": 8.5})
+# The figures' style, in effect while they are drawn only (a caller's rcParams are left as
+# they are).
+STYLE = {"font.size": 10, "axes.titlesize": 11, "legend.fontsize": 8.5}
 
 
 class PlotInputError(ValueError):
@@ -139,6 +144,30 @@ def run_from_group(group, name, where):
     return run
 
 
+def check(run, where):
+    """Raises PlotInputError, naming `where` and what is missing or of the wrong shape, for
+    a run whose signals cannot be drawn."""
+    if run.t.ndim != 1:
+        raise PlotInputError(f"{where}: t has shape {run.t.shape}, expected (N,) (one time per sample)")
+    n = len(run.t)
+    for key in ("state", "reference", "control", "surface"):
+        names, a = run.names(key), getattr(run, key)
+        missing = [c for c in REQUIRED.get(key, ()) if c not in names]
+        if missing:
+            raise PlotInputError(f"{where}: {key} has no column {', '.join(missing)} (its columns: "
+                                 f"{', '.join(names)}; expected {COLUMNS[key].replace(',', ', ')})")
+        if a.ndim != 2 or a.shape[0] != n or a.shape[1] < len(names):
+            raise PlotInputError(f"{where}: {key} has shape {a.shape}, expected ({n}, {len(names)}): a row per "
+                                 f"sample of t, a column each of {', '.join(names)}")
+    if run.steps is not None:
+        ts = run.steps["t"]
+        for key in ("control", "surface"):
+            a, k = run.steps[key], len(run.names(key))
+            if ts.ndim != 1 or a.ndim != 2 or a.shape[0] != len(ts) or a.shape[1] < k:
+                raise PlotInputError(f"{where}: steps/{key} has shape {a.shape}, expected ({len(ts)}, {k}): a row "
+                                     "per accepted step of steps/t")
+
+
 def run_from_object(obj, name=None):
     """A Run from an object with a quadsim.Run's attributes (t, state, reference, control,
     surface; optional: events, steps, columns, units, status, config, name)."""
@@ -183,6 +212,7 @@ def run_from_object(obj, name=None):
     steps = getattr(obj, "steps", None)
     if isinstance(steps, dict) and all(k in steps for k in ("t", "control", "surface")):
         run.steps = {k: np.asarray(steps[k], dtype=float) for k in ("t", "control", "surface")}
+    check(run, f"{type(obj).__name__} object '{run.name}'")
     return run
 
 
@@ -211,7 +241,19 @@ def read_runs(path, run_name=None):
             if run_name not in names:
                 raise PlotInputError(f"{path}: no run '{run_name}' (runs: {', '.join(names)})")
             names = [run_name]
-        return [run_from_group(f["runs"][n], n, f"{path}: run '{n}'") for n in names]
+        runs = []
+        for n in names:
+            where = f"{path}: run '{n}'"
+            try:
+                run = run_from_group(f["runs"][n], n, where)
+            except PlotInputError:
+                raise
+            except (KeyError, ValueError, IndexError, TypeError, OSError) as exc:  # a dataset of another kind
+                message = " ".join(str(exc).split())
+                raise PlotInputError(f"{where} cannot be read as a run ({type(exc).__name__}: {message})") from None
+            check(run, where)
+            runs.append(run)
+        return runs
 
 
 def position(run):
@@ -240,7 +282,7 @@ def zoom_window(run, zoom=None):
 
 def figure_trajectory(run):
     actual, ref = position(run)
-    fig = plt.figure(figsize=(7.5, 6.5))
+    fig = Figure(figsize=(7.5, 6.5))
     ax = fig.add_subplot(projection="3d")
     ax.plot(*ref.T, "r-", lw=1.2, label="reference (x_d, y_d, z_d)")
     ax.plot(*actual.T, "b-", lw=1.0, label="position (x, y, z)")
@@ -253,7 +295,8 @@ def figure_trajectory(run):
 
 
 def figure_position(run):
-    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(10, 8))
+    fig = Figure(figsize=(10, 8))
+    axes = fig.subplots(3, 1, sharex=True)
     for ax, c in zip(axes, ("x", "y", "z")):
         ax.plot(run.t, run.col("reference", f"{c}_d"), "r--", lw=1.2, label=f"reference {c}_d")
         ax.plot(run.t, run.col("state", c), "b-", lw=1.0, label=f"position {c}")
@@ -267,7 +310,8 @@ def figure_position(run):
 
 def figure_errors(run):
     e = position_error(run)
-    fig, axes = plt.subplots(4, 1, sharex=True, figsize=(10, 9.5))
+    fig = Figure(figsize=(10, 9.5))
+    axes = fig.subplots(4, 1, sharex=True)
     for i, (ax, c) in enumerate(zip(axes, ("x", "y", "z"))):
         rms = np.sqrt(np.mean(e[:, i] ** 2)) if len(e) else float("nan")
         ax.plot(run.t, e[:, i], "k-", lw=0.9, label=f"e_{c} = {c}_d - {c} (RMS over the run {rms:.3g})")
@@ -294,7 +338,8 @@ def _signal_grid(run, key, shape, window=None, markers=False):
     (markers=True: always; else up to MAX_MARKERS steps per panel)."""
     rows, cols = shape
     names = run.names(key)
-    fig, axes = plt.subplots(rows, cols, sharex=True, figsize=(12, 2.9 * rows + 0.8), squeeze=False)
+    fig = Figure(figsize=(12, 2.9 * rows + 0.8))
+    axes = fig.subplots(rows, cols, sharex=True, squeeze=False)
     t = run.t
     grid = np.ones_like(t, bool) if window is None else (t >= window[0]) & (t <= window[1])
     steps = run.steps
@@ -364,7 +409,8 @@ def figure_events(run):
     time, chan, kind = ev[:, 0], ev[:, 1].astype(int), ev[:, 2].astype(int)
     style = {"cross": ("x", "tab:blue", 0.0), "enter_sliding": ("^", "tab:green", 0.2),
              "leave_sliding": ("v", "tab:red", -0.2)}
-    fig, ax = plt.subplots(figsize=(12, 5))
+    fig = Figure(figsize=(12, 5))
+    ax = fig.subplots()
     for c in range(len(CHANNELS)):
         sel = chan == c
         spans = sliding_intervals(time[sel], kind[sel], t_end)
@@ -387,7 +433,8 @@ def figure_events(run):
 
 
 def figures(run, zoom=None):
-    """[(stem, figure, caption)] of one run; the caller saves and closes them."""
+    """[(stem, figure, caption)] of one run: matplotlib.figure.Figure objects of their own,
+    not pyplot's (drawing never touches pyplot, its open figures or the backend)."""
     if len(run.t) == 0:
         raise PlotInputError(f"run '{run.name}' has no samples")
     makers = [("trajectory_3d", figure_trajectory), ("position", figure_position), ("errors", figure_errors),
@@ -398,9 +445,10 @@ def figures(run, zoom=None):
     if run.events is not None:
         makers.append(("events", figure_events))
     out = []
-    for stem, make in makers:
-        fig, caption = make(run)
-        out.append((stem, fig, caption))
+    with matplotlib.rc_context(STYLE):
+        for stem, make in makers:
+            fig, caption = make(run)
+            out.append((stem, fig, caption))
     return out
 
 
@@ -414,9 +462,9 @@ def save(run, out_dir, fmt="png", dpi=120, zoom=None):
     written, index = [], []
     for stem, fig, caption in figures(run, zoom):
         path = out_dir / f"{stem}.{fmt}"
-        fig.tight_layout()
-        fig.savefig(path, dpi=dpi)
-        plt.close(fig)
+        with matplotlib.rc_context(STYLE):
+            fig.tight_layout()
+            fig.savefig(path, dpi=dpi)
         written.append(path)
         index.append(f"{path.name}: {caption}")
     (out_dir / "index.txt").write_text("\n".join(index) + "\n")
@@ -452,6 +500,7 @@ def main(argv=None):
     p.add_argument("--format", default="png", help="image format (default png)")
     p.add_argument("--dpi", type=int, default=120, help="resolution (default 120)")
     args = p.parse_args(argv)
+    matplotlib.use("Agg")  # the command line writes files only (draw() never needs a backend)
     if args.zoom is not None and not args.zoom[0] < args.zoom[1]:
         p.error(f"--zoom T0 T1 needs T0 < T1, got {args.zoom[0]:g} {args.zoom[1]:g}")
     try:

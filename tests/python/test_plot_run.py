@@ -3,6 +3,7 @@ accepted steps and events, on a file of several runs, on a quadsim.Run, through
 simulate --plot; its errors are one line and exit code 2; the data it draws is the
 file's (the errors are reference - position, the markers the accepted steps)."""
 import importlib.util
+import shutil
 import subprocess
 import sys
 
@@ -10,6 +11,7 @@ import h5py
 import numpy as np
 import pytest
 
+import quadsim
 from conftest import BIN_DIR, SOURCE_DIR, run_simulate
 
 SCRIPT = SOURCE_DIR / "scripts" / "plot_run.py"
@@ -68,7 +70,6 @@ def test_draws_the_named_figures(files, tmp_path, kind, expected):
 
 
 def test_a_file_of_several_runs_gets_a_folder_per_run_or_the_run_asked_for(files, tmp_path):
-    quadsim = pytest.importorskip("quadsim")
     two = tmp_path / "two.h5"
     quadsim.save(two, {"run": quadsim.read_runs(files["steps"])["run"],
                        "second": quadsim.read_runs(files["plain"])["run"]})
@@ -91,6 +92,21 @@ def test_bad_input_is_one_line_and_exit_2(files, tmp_path, capsys):
     with h5py.File(tmp_path / "partial.h5", "w") as f:
         f.create_dataset("runs/broken/t", data=np.arange(3.0))
     (tmp_path / "blocker").write_text("")
+    # A state whose columns attribute lacks x, a control of 3 columns, events that are not
+    # triples: what the figures need, missing or misshapen, named.
+    for name in ("no_x", "narrow", "events"):
+        shutil.copy(files["plain"], tmp_path / f"{name}.h5")
+    with h5py.File(tmp_path / "no_x.h5", "r+") as f:
+        f["runs/run/state"].attrs["columns"] = "phi,phi_dot,theta,theta_dot,psi,psi_dot,x_dot,y,y_dot,z,z_dot"
+    with h5py.File(tmp_path / "narrow.h5", "r+") as f:
+        control = f["runs/run/control"][()]
+        del f["runs/run/control"]
+        f["runs/run/control"] = control[:, :3]
+        n = len(control)
+    with h5py.File(tmp_path / "events.h5", "r+") as f:
+        if "events" in f["runs/run"]:
+            del f["runs/run/events"]
+        f["runs/run/events"] = np.zeros(4)
     cases = [
         ((tmp_path / "missing.h5", "--out", tmp_path / "o"), f"{tmp_path / 'missing.h5'}: no such file"),
         ((tmp_path / "text.h5", "--out", tmp_path / "o"), f"{tmp_path / 'text.h5'}: not an HDF5 file"),
@@ -99,6 +115,13 @@ def test_bad_input_is_one_line_and_exit_2(files, tmp_path, capsys):
         ((files["plain"], "--run", "nope", "--out", tmp_path / "o"), f"{files['plain']}: no run 'nope' (runs: run)"),
         ((tmp_path / "partial.h5", "--out", tmp_path / "o"),
          f"{tmp_path / 'partial.h5'}: run 'broken' has no dataset 'state'"),
+        ((tmp_path / "no_x.h5", "--out", tmp_path / "o"),
+         f"{tmp_path / 'no_x.h5'}: run 'run': state has no column x (its columns: phi, phi_dot, theta, "),
+        ((tmp_path / "narrow.h5", "--out", tmp_path / "o"),
+         f"{tmp_path / 'narrow.h5'}: run 'run': control has shape ({n}, 3), expected ({n}, 4): a row per sample "
+         "of t, a column each of U1, U2, U3, U4"),
+        ((tmp_path / "events.h5", "--out", tmp_path / "o"),
+         f"{tmp_path / 'events.h5'}: run 'run' cannot be read as a run (ValueError: cannot reshape array of size 4"),
         ((files["plain"], "--out", tmp_path / "blocker" / "o"), f"{tmp_path / 'blocker' / 'o'}: cannot make the "
                                                                   "figures folder (Not a directory)"),
     ]
@@ -109,6 +132,8 @@ def test_bad_input_is_one_line_and_exit_2(files, tmp_path, capsys):
         assert len(err.splitlines()) == 1 and err.startswith(f"plot_run.py: {message}"), (args, err)
         assert out == ""
     assert not (tmp_path / "o").exists()
+    with pytest.raises(plot_run.PlotInputError, match="state has no column x"):
+        plot_run.draw(tmp_path / "no_x.h5", tmp_path / "o")
 
 
 def test_the_drawn_data_is_the_files(files):
@@ -142,12 +167,9 @@ def test_the_drawn_data_is_the_files(files):
         assert line.get_marker() == "."
         np.testing.assert_array_equal(line.get_xdata(), step_t[inside])
         np.testing.assert_array_equal(line.get_ydata(), step_u[inside, i])
-    import matplotlib.pyplot as plt
-    plt.close("all")
 
 
 def test_draw_takes_a_quadsim_run(tmp_path):
-    quadsim = pytest.importorskip("quadsim")
     plot_run = plot_run_module()
     run = quadsim.simulate(quadsim.Config({"scenario.t_final": 1.0}), record_steps=True)
     written = plot_run.draw(run, tmp_path / "run", dpi=30)

@@ -1,5 +1,5 @@
-"""quadsim.plot: scripts/plot_run.py's figures of a Run (drawn once, in a process of its
-own, to check the caller's matplotlib backend is kept); where they go by default and
+"""quadsim.plot: scripts/plot_run.py's figures of a Run (drawn in a process of its own,
+to check the caller's matplotlib backend, open pyplot figures and rcParams are kept); where they go by default and
 where the script is found (QUADSIM_SCRIPTS first), with a stand-in script that records
 what it is given."""
 import os
@@ -43,22 +43,32 @@ def calls():
     return sys.modules["quadsim_plot_run"].calls
 
 
-def test_draws_the_figures_and_keeps_the_callers_backend(tmp_path):
+def test_draws_the_figures_and_keeps_the_callers_backend_and_figures(tmp_path):
+    # A session with pyplot imported and a figure open, on a backend other than Agg (any
+    # switch of the backend closes pyplot's figures): two plots leave all of it as it was.
     script = textwrap.dedent("""
         import matplotlib
         matplotlib.use("pdf")
+        import matplotlib.pyplot as plt
+        fig = plt.figure()
+        plt.plot([0.0, 1.0], [1.0, 2.0])
+        style = dict(matplotlib.rcParams)
         import quadsim, sys
         run = quadsim.simulate({"scenario": {"t_final": 1.0}}, record_steps=True)
+        quadsim.plot(run, sys.argv[1] + "_first")
         paths = quadsim.plot(run, sys.argv[1])
         print(matplotlib.get_backend())
+        print(plt.get_fignums() == [fig.number], plt.gcf() is fig, len(fig.axes[0].lines),
+              dict(matplotlib.rcParams) == style)
         print(" ".join(sorted(type(p).__name__ + ":" + str(p) for p in paths)))
     """)
     env = {k: v for k, v in os.environ.items() if k not in ("MPLBACKEND", "QUADSIM_SCRIPTS")}
     out = tmp_path / "figs"
     p = subprocess.run([sys.executable, "-c", script, str(out)], capture_output=True, text=True, env=env)
     assert p.returncode == 0, p.stderr
-    backend, paths = p.stdout.splitlines()
+    backend, kept, paths = p.stdout.splitlines()
     assert backend == "pdf"
+    assert kept == "True True 1 True", kept  # the one open figure, current, with its line; rcParams as they were
     paths = [Path(item.split(":", 1)[1]) for item in paths.split() if item.startswith("PosixPath:")]
     assert {q.stem for q in paths} == ALWAYS | {"controls_zoom"} and {q.parent for q in paths} == {out}
     assert all(q.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for q in paths)

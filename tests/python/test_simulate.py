@@ -8,6 +8,7 @@ import sys
 import textwrap
 import threading
 import time
+import types
 from pathlib import Path
 
 import h5py
@@ -119,7 +120,7 @@ def test_a_short_run_reports_once():
 
 
 def test_progress_true_draws_a_tqdm_bar(capfd):
-    pytest.importorskip("tqdm")
+    import tqdm  # noqa: F401 (a dependency: its absence fails the test, as it should)
     run = quadsim.simulate({"scenario": {"t_final": 3.0}}, progress=True)
     assert run.status.ok
     err = capfd.readouterr().err
@@ -150,6 +151,48 @@ def test_an_exception_of_the_callable_stops_the_run_and_carries_it():
     assert 0 < len(run.t) < 10001 and run.t[-1] < 1000.0
     assert run.status.t_reached >= run.t[-1]
     assert np.isnan(run.metrics["rms_position_error"]) and run.metric_reasons["rms_position_error"]
+
+
+def test_an_exception_that_refuses_the_run_attribute_is_raised_as_it_is(monkeypatch):
+    # (__slots__ would not do: an exception keeps BaseException's __dict__.)
+    class Sealed(Exception):
+        def __setattr__(self, name, value):
+            raise AttributeError(f"Sealed takes no attribute {name}")
+
+    def progress(t, t_final):
+        raise Sealed(f"enough at {t}")
+
+    unraisable = []
+    monkeypatch.setattr(sys, "unraisablehook", unraisable.append)
+    with pytest.raises(Sealed, match="enough at") as caught:
+        quadsim.simulate(LONG, progress=progress)
+    assert "run" not in vars(caught.value)
+    assert [u.exc_type for u in unraisable] == [AttributeError], unraisable
+    assert "Sealed takes no attribute run" in str(unraisable[0].exc_value)
+
+
+def test_a_cpp_exception_while_reporting_stops_the_run(monkeypatch):
+    # A stand-in tqdm whose bar's n (the time reported so far) is no number: reading it
+    # throws in C++ (not a Python exception), which must stop the run at its next step
+    # rather than wait, on leaving, for the whole run.
+    class Bar:
+        n = "none"
+
+        def __init__(self, **kwargs):
+            pass
+
+        def update(self, dt):
+            pass
+
+        def close(self):
+            pass
+
+    monkeypatch.setitem(sys.modules, "tqdm", types.SimpleNamespace(tqdm=Bar))
+    start = time.perf_counter()
+    with pytest.raises(RuntimeError, match="Unable to cast"):
+        quadsim.simulate({"scenario": {"t_final": 10000.0, "output_dt": 1.0}}, progress=True)
+    elapsed = time.perf_counter() - start
+    assert elapsed < 3.0, elapsed  # the first report is at 0.25 s; the whole run takes about 10 s
 
 
 def test_progress_from_a_thread_keeps_the_gil_released():
