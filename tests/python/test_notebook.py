@@ -1,8 +1,8 @@
 """examples/notebooks/getting_started.ipynb: kept in the repository without outputs, and
 executed whole by a Jupyter kernel (nbclient) in a fresh folder, where it prints its
 comparison, draws its figures and writes its file."""
+import nbclient
 import nbformat
-import pytest
 
 from conftest import SOURCE_DIR
 
@@ -33,7 +33,6 @@ def test_the_notebook_is_stored_without_outputs():
 
 
 def test_the_notebook_runs(tmp_path, monkeypatch):
-    nbclient = pytest.importorskip("nbclient")
     # The kernel's own backend, inline, as in Jupyter (the Python tests run with Agg);
     # no debugger warnings about frozen modules on the test's stderr.
     monkeypatch.delenv("MPLBACKEND", raising=False)

@@ -7,15 +7,14 @@ import _thread
 import sys
 import threading
 
+import h5netcdf  # noqa: F401 (the engine of xr.open_dataset: a dependency, not optional)
 import h5py
 import numpy as np
 import pytest
+import xarray as xr
 
 import quadsim
 from conftest import run_simulate
-
-xr = pytest.importorskip("xarray")
-pytest.importorskip("h5netcdf")
 
 EVENT_TOML = ('[scenario]\nt_final = 2.0\n[controller]\nswitching = "sign"\nswitching_mode = "event"\n'
               '[integrator]\nname = "rk45"\n')
