@@ -119,15 +119,29 @@ endif()
 # Every header is included by its namespaced path, #include <quadsim/models/...>, in
 # the build tree and installed alike, so that a consumer's include path gains one
 # folder, quadsim/, and no folder named models/ or io/. In the build tree that folder
-# is include/quadsim, a link to the repository made at configure time; installed, each
+# is include/quadsim/, holding one link per source folder (not one link to the whole
+# checkout, which would loop through build/ for tools that follow links), made again
+# at every configure when it points elsewhere (a moved checkout); installed, each
 # library is quadsim::<name> of the package config (cmake/) and its headers keep their
 # folder under include/quadsim/.
 set(QUADSIM_INSTALL_INCLUDEDIR ${CMAKE_INSTALL_INCLUDEDIR}/quadsim)
 set(QUADSIM_BUILD_INCLUDEDIR ${CMAKE_BINARY_DIR}/include)
-file(MAKE_DIRECTORY ${QUADSIM_BUILD_INCLUDEDIR})
-if(NOT EXISTS ${QUADSIM_BUILD_INCLUDEDIR}/quadsim)
-  file(CREATE_LINK ${PROJECT_SOURCE_DIR} ${QUADSIM_BUILD_INCLUDEDIR}/quadsim SYMBOLIC)
+if(IS_SYMLINK ${QUADSIM_BUILD_INCLUDEDIR}/quadsim)
+  file(REMOVE ${QUADSIM_BUILD_INCLUDEDIR}/quadsim)  # the single link of earlier builds
 endif()
+file(MAKE_DIRECTORY ${QUADSIM_BUILD_INCLUDEDIR}/quadsim)
+foreach(folder models controllers integrators engine io analysis config ensemble experiments python tests fuzz bench)
+  set(link ${QUADSIM_BUILD_INCLUDEDIR}/quadsim/${folder})
+  if(IS_SYMLINK ${link})
+    file(READ_SYMLINK ${link} points_to)
+    if(NOT points_to STREQUAL ${PROJECT_SOURCE_DIR}/${folder})
+      file(REMOVE ${link})
+    endif()
+  endif()
+  if(NOT IS_SYMLINK ${link})
+    file(CREATE_LINK ${PROJECT_SOURCE_DIR}/${folder} ${link} SYMBOLIC)
+  endif()
+endforeach()
 set(QUADSIM_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/quadsim)
 set(QUADSIM_INSTALL_DATADIR ${CMAKE_INSTALL_DATADIR}/quadsim)
 # How an installed binary finds the installed plot scripts: from its own folder.

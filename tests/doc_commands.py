@@ -7,7 +7,8 @@ A block is a fenced code block; its info string says what it is:
   console   `$ COMMAND` lines (a line ending in a backslash continues the command); the
             lines after a command, up to the next `$ `, are its output as the document
             shows it. The command runs with bash; its stdout and stderr together must
-            match that output (see "Matching" below). A command must exit 0, unless the
+            match that output (see "Matching" below): a command shown without output
+            must print nothing, one that prints what the document leaves out shows `...`. A command must exit 0, unless the
             block is marked `exit=N` (```console exit=2), then every command of it must
             exit N. Both streams are read as one, in the order they were written.
   sh        commands run with bash as one script (`set -e`); output not compared.
@@ -238,19 +239,27 @@ def run_document(doc, repo, build, keep):
             if block.language == "console":
                 want_code = int(block.options.get("exit", 0))
                 for command, expected in console_commands(block.text):
-                    r = subprocess.run(["bash", "-c", command], cwd=folder, env=env, stdout=subprocess.PIPE,
-                                       stderr=subprocess.STDOUT, text=True, timeout=timeout)
+                    try:
+                        r = subprocess.run(["bash", "-c", command], cwd=folder, env=env, stdout=subprocess.PIPE,
+                                           stderr=subprocess.STDOUT, text=True, timeout=timeout)
+                    except subprocess.TimeoutExpired:
+                        problems.append(f"{where}: `{command}` ran longer than {timeout:g} s")
+                        continue
                     got = r.stdout.splitlines()
                     if r.returncode != want_code:
                         problems.append(f"{where}: `{command}` exited {r.returncode}, not {want_code}:\n"
                                         + "\n".join(got[-20:]))
-                    elif any(l.strip() for l in expected) and not output_matches(expected, got):
+                    elif not output_matches(expected, got):
                         problems.append(f"{where}: `{command}` printed\n" + "\n".join(got)
                                         + "\n-- where the document shows --\n" + "\n".join(expected))
                     print(f"{where}: $ {command.splitlines()[0]} -> {r.returncode}")
             elif block.language == "sh":
-                r = subprocess.run(["bash", "-e", "-c", block.text], cwd=folder, env=env, capture_output=True,
-                                   text=True, timeout=timeout)
+                try:
+                    r = subprocess.run(["bash", "-e", "-c", block.text], cwd=folder, env=env, capture_output=True,
+                                       text=True, timeout=timeout)
+                except subprocess.TimeoutExpired:
+                    problems.append(f"{where}: the sh block ran longer than {timeout:g} s")
+                    continue
                 print(f"{where}: sh -> {r.returncode}")
                 if r.returncode != 0:
                     problems.append(f"{where}: the sh block exited {r.returncode}:\n" + (r.stdout + r.stderr)[-3000:])

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """The documentation runner must fail where a document and its commands disagree:
-output that differs, a number beyond its stated digits, a wrong exit code, an indented
+output that differs, output where the document shows none, a number beyond its stated digits, a wrong exit code, an indented
 command block, a not-run marker without a reason; and pass a document that is right.
 
 Usage: doc_commands_selftest.py BUILD_DIR
@@ -48,6 +48,7 @@ $ false
 
 BAD = {
     "output differs": "```console\n$ echo 1 2\n1 3\n```\n",
+    "output where none is shown": "```console\n$ echo something\n```\n",
     "number beyond its digits": "```console\n$ echo 0.78596\n0.785\n```\n",
     "exit code": "```console\n$ exit 1\n```\n",
     "indented command": "Text.\n\n    build/bin/simulate --help\n",

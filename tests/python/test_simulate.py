@@ -190,9 +190,9 @@ def test_a_cpp_exception_while_reporting_stops_the_run(monkeypatch):
     monkeypatch.setitem(sys.modules, "tqdm", types.SimpleNamespace(tqdm=Bar))
     start = time.perf_counter()
     with pytest.raises(RuntimeError, match="Unable to cast"):
-        quadsim.simulate({"scenario": {"t_final": 10000.0, "output_dt": 1.0}}, progress=True)
+        quadsim.simulate({"scenario": {"t_final": 50000.0, "output_dt": 1.0}}, progress=True)
     elapsed = time.perf_counter() - start
-    assert elapsed < 3.0, elapsed  # the first report is at 0.25 s; the whole run takes about 10 s
+    assert elapsed < 5.0, elapsed  # the first report is at 0.25 s; the whole run takes about 50 s
 
 
 def test_progress_from_a_thread_keeps_the_gil_released():
