@@ -439,12 +439,13 @@ struct ResultsFile::Impl {
   OutputLock lock;      // final_path's, from create() until commit()
   FileHandle file;
   bool committed = false;
-  // Datasets appended to, kept open from their creation (or first append) until commit:
-  // a run appends to each of its datasets once per chunk, and opening one by its path
-  // costs more than writing a chunk of rows (docs/performance.md §8). Also the datasets
-  // given dimension scales (Impl::dataset) and the string columns (write_column).
+  // Datasets appended to, kept open from their creation (or first append) until commit
+  // or finish_group of a group holding them: a run appends to each of its datasets once
+  // per chunk, and opening one by its path costs more than writing a chunk of rows
+  // (docs/performance.md §8). Also the datasets given dimension scales (Impl::dataset)
+  // and the string columns (write_column).
   std::unordered_map<std::string, DatasetHandle> appending;
-  // The groups datasets were written into, kept open until commit, and the one access
+  // The groups datasets were written into, kept open as the datasets, and the one access
   // property list of the appended datasets: a run creates seven datasets in one group,
   // and each look-up by path or new property list costs HDF5 calls of its own
   // (docs/performance.md §13).
@@ -497,7 +498,7 @@ struct ResultsFile::Impl {
     return append_access_list.get();
   }
 
-  // The group at group_path, opened once and kept open until commit.
+  // The group at group_path, opened once and kept open until commit or finish_group.
   hid_t parent_group(const std::string& group_path) {
     const auto found = parents.find(group_path);
     if (found != parents.end()) return found->second.get();
@@ -520,7 +521,7 @@ struct ResultsFile::Impl {
 
   // The dataset at dataset_path for its dimension scales: the handle kept for appending
   // or since write_column, else the dataset opened below its parent group and kept open
-  // until commit with the others (a table's column names are a scale, the scale of its
+  // with the others (a table's column names are a scale, the scale of its
   // units, and attached to the table: opened once).
   hid_t dataset(const std::string& dataset_path, const std::string& where) {
     const auto found = appending.find(dataset_path);
@@ -550,30 +551,35 @@ struct ResultsFile::Impl {
             fail("H5DSattach_scale", fmt::format("{} (axis {}, scale {})", where(dataset_path), axis, scale_paths[axis]));
     } else {
       // The scales in the order first attached to, each with its datasets in the order
-      // attached: H5DSattach_scale's order.
-      std::vector<std::pair<std::string, std::vector<ReferenceListEntry>>> references;
-      std::unordered_map<std::string, hobj_ref_t> scale_references;
+      // attached: H5DSattach_scale's order. Each found by its path through `listed`, so
+      // that a sweep's file of thousands of runs, committed at once, costs time linear in
+      // its attachments.
+      struct ScaleReferences {
+        const std::string* path;
+        hobj_ref_t reference;
+        std::vector<ReferenceListEntry> entries;
+      };
+      std::vector<ScaleReferences> references;
+      std::unordered_map<std::string_view, std::size_t> listed;  // a scale's place in references
       for (const auto& [dataset_path, scale_paths] : attachments) {
         const std::string dataset_where = where(dataset_path);
         const hobj_ref_t dataset_reference = object_reference(dataset(dataset_path, dataset_where), dataset_where);
         std::vector<hobj_ref_t> axes;
         for (std::size_t axis = 0; axis < scale_paths.size(); ++axis) {
           const std::string& scale = scale_paths[axis];
-          auto found = scale_references.find(scale);
-          if (found == scale_references.end()) {
+          const auto [found, first] = listed.try_emplace(scale, references.size());
+          if (first) {
             const std::string scale_where = where(scale);
-            found = scale_references.emplace(scale, object_reference(dataset(scale, scale_where), scale_where)).first;
-            references.emplace_back(scale, std::vector<ReferenceListEntry>{});
+            references.push_back({&scale, object_reference(dataset(scale, scale_where), scale_where), {}});
           }
-          axes.push_back(found->second);
-          const auto entries = std::find_if(references.begin(), references.end(),
-                                            [&](const auto& r) { return r.first == scale; });
-          entries->second.push_back({dataset_reference, static_cast<int>(axis)});
+          ScaleReferences& listing = references[found->second];
+          axes.push_back(listing.reference);
+          listing.entries.push_back({dataset_reference, static_cast<int>(axis)});
         }
         write_dimension_list(dataset(dataset_path, dataset_where), std::move(axes), dataset_where);
       }
-      for (const auto& [scale, entries] : references)
-        write_reference_list(dataset(scale, where(scale)), entries, where(scale));
+      for (const ScaleReferences& scale : references)
+        write_reference_list(dataset(*scale.path, where(*scale.path)), scale.entries, where(*scale.path));
     }
     for (const auto& attachment : attachments) listed_scales.insert(attachment.second.begin(), attachment.second.end());
     attachments.clear();
@@ -709,8 +715,8 @@ void ResultsFile::write_column(const std::string& dataset_path, const Column& co
                           pointers.data()),
                  "H5Dwrite", where);
   write_attributes(ds.get(), attributes, where, impl_->attribute_types(), true);
-  // Kept open until the commit (Impl::dataset): a table's column names and units become
-  // its dimension scale and coordinate (docs/results_format.md §8) right after.
+  // Kept open with the appended datasets (Impl::dataset): a table's column names and
+  // units become its dimension scale and coordinate (docs/results_format.md §8) right after.
   impl_->appending.emplace(dataset_path, std::move(ds));
 }
 
@@ -839,6 +845,18 @@ void ResultsFile::flush() {
   silence_hdf5_errors();
   impl_->write_dimension_lists();
   check_status(H5Fflush(impl_->file.get(), H5F_SCOPE_GLOBAL), "H5Fflush", impl_->where("/"));
+}
+
+void ResultsFile::finish_group(const std::string& group_path) {
+  impl_->require_open("finish_group");
+  silence_hdf5_errors();
+  impl_->write_dimension_lists();
+  // Its handles closed: a sweep's final file holds thousands of runs, each with a few
+  // dozen datasets and groups that would otherwise stay open until the commit.
+  const std::string prefix = group_path.ends_with('/') ? group_path : group_path + "/";
+  std::erase_if(impl_->appending, [&](const auto& entry) { return entry.first.starts_with(prefix); });
+  std::erase_if(impl_->parents,
+                [&](const auto& entry) { return entry.first == group_path || entry.first.starts_with(prefix); });
 }
 
 void ResultsFile::write_columns(const std::string& group_path, const Columns& columns,

@@ -120,6 +120,12 @@ class ResultsFile {
   // together at the next flush() or the commit(), each once.
   void make_dimension_scale(const std::string& dataset_path);
   void attach_dimension_scales(const std::string& dataset_path, const std::vector<std::string>& scale_paths);
+  // The datasets under group_path are written (a run's, when its writer finished): the
+  // attributes of the attachments so far are written, as at a flush(), and the handles
+  // kept open for appending to the group's datasets are closed, so that a file of many
+  // runs does not hold every run's open until the commit. Appending to one of them
+  // afterwards opens it again.
+  void finish_group(const std::string& group_path);
 
   // For tools whose results are tables (ivp_testset): the group at group_path (e.g.
   // "/problems/hires/cvode_bdf"; parents are created, the group itself must be new)

@@ -254,6 +254,7 @@ Attributes table_attributes(const Table& table, const std::string& where) {
 
 void RunStreamWriter::finish(const RunResult& run, const Attributes& run_attributes) {
   file_.set_attributes(group_, run_group_attributes(run, run_attributes));
+  file_.finish_group(group_);  // its scales' attributes written, its datasets closed
 }
 
 void write_run(ResultsFile& file, const std::string& run_name, const RunResult& run, const Attributes& run_attributes,

@@ -66,7 +66,8 @@ class RunStreamWriter final : public RunSink {
   void begin(const RunResult& layout) override;
   void append(const RunResult& chunk) override;
   // Writes the run-group attributes: run_attributes, then `status`, `status_code`,
-  // `t_reached` and the statistics of `run`.
+  // `t_reached` and the statistics of `run`; then the group is finished
+  // (ResultsFile::finish_group: its scales' attributes written, its datasets closed).
   void finish(const RunResult& run, const Attributes& run_attributes);
 
   // What has been written of the output grid: rows, first and last time (s).

@@ -546,5 +546,58 @@ TEST(ResultsFileAppendable, RowsAppendedInPiecesReadBackWhole) {
   std::filesystem::remove(path);
 }
 
+// docs/results_format.md §8: a run's scales are recorded when its writer finishes
+// (ResultsFile::finish_group), not only at the commit, and the group's datasets are
+// closed then; one appended to afterwards is opened again and keeps its rows.
+TEST(ResultsFileDimensionScales, AFinishedGroupHasItsScalesAndReopensForAppends) {
+  const std::filesystem::path path =
+      std::filesystem::temp_directory_path() / ("quadsim_finish_group_" + std::to_string(::getpid()) + ".h5");
+  const RunResult a = synthetic_run(7, true), b = synthetic_run(4, false);
+  {
+    ResultsFile f = ResultsFile::create(path, true);
+    RunStreamWriter writer(f, "a", true, false);
+    writer.begin(a);
+    writer.append(a);
+    {  // the same process reads the temporary file while it is written
+      const Hdf5Reader partial(f.temporary_path());
+      EXPECT_FALSE(partial.has_attribute("/runs/a/state", "DIMENSION_LIST"));
+      EXPECT_FALSE(partial.has_attribute("/runs/a/t", "REFERENCE_LIST"));
+    }
+    writer.finish(a, {});
+    {
+      const Hdf5Reader partial(f.temporary_path());
+      for (const std::string dataset : {"state", "state_unit", "gain", "steps/control", "steps/surface_unit"})
+        EXPECT_TRUE(partial.has_attribute("/runs/a/" + dataset, "DIMENSION_LIST")) << dataset;
+      for (const std::string scale : {"t", "state_column", "steps/t", "steps/surface_column"})
+        EXPECT_TRUE(partial.has_attribute("/runs/a/" + scale, "REFERENCE_LIST")) << scale;
+    }
+    write_run(f, "b", b, {});
+    f.create_group("/g");
+    f.create_appendable("/g/i", ResultsFile::ElementType::kInteger, 0);
+    f.create_appendable("/g/y", ResultsFile::ElementType::kDouble, 0);
+    f.make_dimension_scale("/g/i");
+    f.attach_dimension_scales("/g/y", {"/g/i"});
+    f.append("/g/i", std::vector<long>{0, 1});
+    f.append("/g/y", std::vector<double>{0.5, 1.5});
+    f.finish_group("/g");
+    f.append("/g/i", std::vector<long>{2});  // opened again
+    f.append("/g/y", std::vector<double>{2.5});
+    f.commit();
+  }
+  const Hdf5Reader r(path);
+  EXPECT_EQ(r.longs("/g/i"), (std::vector<long>{0, 1, 2}));
+  EXPECT_EQ(r.doubles("/g/y", 1), (std::vector<double>{0.5, 1.5, 2.5}));
+  EXPECT_TRUE(r.has_attribute("/g/y", "DIMENSION_LIST"));
+  EXPECT_TRUE(r.has_attribute("/g/i", "REFERENCE_LIST"));
+  EXPECT_TRUE(r.has_attribute("/runs/b/control", "DIMENSION_LIST"));
+  EXPECT_TRUE(r.has_attribute("/runs/b/t", "REFERENCE_LIST"));
+  const RunResult a_read = read_run(path, "a"), b_read = read_run(path, "b");
+  EXPECT_EQ(a_read.state.data, a.state.data);
+  EXPECT_EQ(a_read.step_surface.data, a.step_surface.data);
+  EXPECT_EQ(b_read.t, b.t);
+  EXPECT_EQ(b_read.reference.data, b.reference.data);
+  std::filesystem::remove(path);
+}
+
 }  // namespace
 }  // namespace quadsim
