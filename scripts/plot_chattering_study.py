@@ -27,10 +27,13 @@ import sys
 import matplotlib
 
 matplotlib.use("Agg")  # non-interactive: files only
-import h5py  # noqa: E402
 import matplotlib.colors as mcolors  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # plot_common.py beside this file, also when loaded by path
+import plot_common  # noqa: E402
+from plot_common import open_or_fail  # noqa: E402
 
 
 def text(value):
@@ -42,8 +45,7 @@ def strings(ds):
 
 
 def fail(message):
-    print(f"plot_chattering_study.py: {message}", file=sys.stderr)
-    sys.exit(2)
+    plot_common.fail("plot_chattering_study.py", message)
 
 
 class Figures:
@@ -224,16 +226,7 @@ def main():
     p.add_argument("--format", default="png")
     p.add_argument("--dpi", type=int, default=120)
     args = p.parse_args()
-    if not os.path.exists(args.results):
-        fail(f"{args.results}: no such file")
-    if not os.path.isfile(args.results):
-        fail(f"{args.results}: not a file")
-    if not h5py.is_hdf5(args.results):
-        fail(f"{args.results}: not an HDF5 file")
-    try:
-        f = h5py.File(args.results, "r")
-    except OSError as exc:
-        fail(f"{args.results}: cannot be read as HDF5 ({exc})")
+    f = open_or_fail("plot_chattering_study.py", args.results)
     with f:
         if text(f.attrs.get("program", "")) != "chattering_study":
             fail(f"{args.results}: not written by chattering_study (program: {text(f.attrs.get('program', 'none'))})")

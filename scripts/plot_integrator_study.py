@@ -18,9 +18,12 @@ import sys
 import matplotlib
 
 matplotlib.use("Agg")  # non-interactive: files only
-import h5py  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # plot_common.py beside this file, also when loaded by path
+import plot_common  # noqa: E402
+from plot_common import open_or_fail  # noqa: E402
 
 ORDER = ("cvode_bdf", "cvode_adams", "rk45", "rk4")
 COLORS = {"cvode_bdf": "tab:blue", "cvode_adams": "tab:orange", "rk45": "tab:green", "rk4": "tab:red"}
@@ -31,8 +34,7 @@ plt.rcParams.update({"font.size": 11, "axes.titlesize": 12, "legend.fontsize": 9
 
 
 def fail(message):
-    print(f"plot_integrator_study.py: {message}", file=sys.stderr)
-    sys.exit(2)
+    plot_common.fail("plot_integrator_study.py", message)
 
 
 def text(value):
@@ -41,16 +43,7 @@ def text(value):
 
 def load(path):
     """{integrator: [run dict sorted loosest first]}, the reference run dict, file attrs."""
-    if not os.path.exists(path):
-        fail(f"{path}: no such file")
-    if not os.path.isfile(path):
-        fail(f"{path}: not a file")
-    if not h5py.is_hdf5(path):
-        fail(f"{path}: not an HDF5 file")
-    try:
-        f = h5py.File(path, "r")
-    except OSError as exc:
-        fail(f"{path}: cannot be read as HDF5 ({exc})")
+    f = open_or_fail("plot_integrator_study.py", path)
     with f:
         if "runs" not in f or "reference" not in f["runs"]:
             fail(f"{path}: no /runs/reference (not an integrator_study file)")

@@ -18,12 +18,14 @@ import os
 import sys
 from collections import Counter
 
-import h5py
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (after the backend is chosen)
 import numpy as np  # noqa: E402
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # plot_common.py beside this file, also when loaded by path
+from plot_common import PlotInputError, open_results  # noqa: E402
 
 STYLES = {  # integrator -> (colour, marker)
     "cvode_bdf": ("tab:blue", "o"),
@@ -94,16 +96,10 @@ def main():
         print(f"plot_ivp_testset.py: {message}", file=sys.stderr)
         return 2
 
-    if not os.path.exists(args.file):
-        return fail(f"{args.file}: no such file")
-    if not os.path.isfile(args.file):
-        return fail(f"{args.file}: not a file")
-    if not h5py.is_hdf5(args.file):
-        return fail(f"{args.file}: not an HDF5 file")
     try:
-        f = h5py.File(args.file, "r")
-    except OSError as exc:
-        return fail(f"{args.file}: cannot be read as HDF5 ({exc})")
+        f = open_results(args.file)
+    except (FileNotFoundError, PlotInputError) as exc:
+        return fail(str(exc))
     with f:
         if "problems" not in f:
             return fail(f"{args.file}: no /problems group (a results file of ivp_testset is expected)")

@@ -34,6 +34,10 @@ import h5py  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # plot_common.py beside this file, also when loaded by path
+import plot_common  # noqa: E402
+from plot_common import open_or_fail  # noqa: E402
+
 REQUIRED_RUNS = ("nominal", "adaptive", "adaptive_offset", "adaptive_integral")
 ADAPTIVE_RUNS = ("adaptive", "adaptive_offset", "adaptive_integral")
 MAIN_ADAPTIVE = "adaptive_integral"  # the standard Lyapunov adaptive law (docs/model.md §4.3)
@@ -67,16 +71,7 @@ class Signal:
 
 def load(path):
     """Read every run of the file into {name: {dataset: Signal, 'attrs': dict}}."""
-    if not os.path.exists(path):
-        fail(f"{path}: no such file")
-    if not os.path.isfile(path):
-        fail(f"{path}: not a file")
-    if not h5py.is_hdf5(path):
-        fail(f"{path}: not an HDF5 file")
-    try:
-        f = h5py.File(path, "r")
-    except OSError as exc:
-        fail(f"{path}: cannot be read as HDF5 ({exc})")
+    f = open_or_fail("plot_paper.py", path)
     with f:
         if "runs" not in f:
             fail(f"{path}: no /runs group (a paper_reproduction results file is expected)")
@@ -110,8 +105,7 @@ def load(path):
 
 
 def fail(message):
-    print(f"plot_paper.py: {message}", file=sys.stderr)
-    sys.exit(2)
+    plot_common.fail("plot_paper.py", message)
 
 
 def legend_label(name, run):

@@ -29,12 +29,15 @@ import os
 import pathlib
 import sys
 
-import h5py
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # plot_common.py beside this file, also when loaded by path
+import plot_common  # noqa: E402
+from plot_common import open_or_fail  # noqa: E402
 
 plt.rcParams.update({"font.size": 11, "axes.titlesize": 12})
 
@@ -44,23 +47,13 @@ SCRIPT = "plot_robustness.py"
 
 
 def fail(message):
-    print(f"{SCRIPT}: {message}", file=sys.stderr)
-    sys.exit(2)
+    plot_common.fail(SCRIPT, message)
 
 
 def open_sweep(path):
     """The file, opened for SWMR reading (a partial file of a running or killed sweep
     too), or one line and exit code 2."""
-    if not os.path.exists(path):
-        fail(f"{path}: no such file")
-    if not os.path.isfile(path):
-        fail(f"{path}: not a file")
-    if not h5py.is_hdf5(path):
-        fail(f"{path}: not an HDF5 file")
-    try:
-        f = h5py.File(path, "r", swmr=True)
-    except OSError as exc:
-        fail(f"{path}: cannot be read as HDF5 ({exc})")
+    f = open_or_fail(SCRIPT, path, swmr=True)
     if "sweep" not in f or "columns" not in f["sweep"].attrs:
         f.close()
         fail(f"{path}: no /sweep table (a results file of the sweep binary is expected)")

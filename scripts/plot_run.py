@@ -67,8 +67,10 @@ MAX_MARKERS = 1500  # accepted steps per panel up to which each gets a marker
 STYLE = {"font.size": 10, "axes.titlesize": 11, "legend.fontsize": 8.5}
 
 
-class PlotInputError(ValueError):
-    """Input that cannot be drawn: the message names the file or run and what is wrong."""
+# PlotInputError: input that cannot be drawn, the message naming the file or run and what
+# is wrong. plot_common.py sits beside this file; quadsim.plot loads this file by its path.
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # plot_common.py beside this file, also when loaded by path
+from plot_common import PlotInputError, open_results  # noqa: E402
 
 
 def text(value):
@@ -220,16 +222,7 @@ def read_runs(path, run_name=None):
     """The runs to draw of a results file: [run_name], or every run. Raises
     FileNotFoundError or PlotInputError with a one-line message."""
     path = os.fspath(path)
-    if not os.path.exists(path):
-        raise FileNotFoundError(f"{path}: no such file")
-    if not os.path.isfile(path):
-        raise PlotInputError(f"{path}: not a file")
-    if not h5py.is_hdf5(path):
-        raise PlotInputError(f"{path}: not an HDF5 file")
-    try:
-        f = h5py.File(path, "r")
-    except OSError as exc:
-        raise PlotInputError(f"{path}: cannot be read as HDF5 ({exc})") from None
+    f = open_results(path)
     with f:
         if "runs" not in f or not isinstance(f["runs"], h5py.Group):
             raise PlotInputError(f"{path}: no /runs group (a results file with runs is expected: simulate, "
