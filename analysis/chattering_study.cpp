@@ -19,6 +19,11 @@ Treatment sampled(double rate, const char* label) {
   return {fmt::format("sampled_{}", label), Switching::kSign, SwitchingMode::kSmooth, kNaN, rate};
 }
 
+Treatment sampled_implicit(double rate, const char* label) {
+  return {fmt::format("sampled_implicit_{}", label), Switching::kSign, SwitchingMode::kSmooth, kNaN, rate,
+          Discretization::kImplicit};
+}
+
 template <class T>
 std::string names_of(const std::vector<T>& items) {
   std::string out;
@@ -43,7 +48,10 @@ std::vector<Treatment> default_treatments() {
           boundary_layer(Switching::kTanh, 1e-3, "1e-3"),
           sampled(100.0, "100Hz"),
           sampled(1000.0, "1kHz"),
-          sampled(10000.0, "10kHz")};
+          sampled(10000.0, "10kHz"),
+          sampled_implicit(100.0, "100Hz"),
+          sampled_implicit(1000.0, "1kHz"),
+          sampled_implicit(10000.0, "10kHz")};
 }
 
 std::vector<IntegratorSetting> default_integrators() {
@@ -59,7 +67,8 @@ std::vector<ReachingLaw> quick_laws() { return {ReachingLaw::kNominal, ReachingL
 std::vector<Treatment> quick_treatments() {
   std::vector<Treatment> out;
   for (const Treatment& t : default_treatments())
-    if (t.name == "sign" || t.name == "sign_event" || t.name == "tanh_1e-2" || t.name == "sampled_1kHz")
+    if (t.name == "sign" || t.name == "sign_event" || t.name == "tanh_1e-2" || t.name == "sampled_1kHz" ||
+        t.name == "sampled_implicit_1kHz")
       out.push_back(t);
   return out;
 }
@@ -99,7 +108,8 @@ Scenario cell_scenario(const Scenario& base, ReachingLaw law, const Treatment& t
   sc.controller.switching_mode = t.mode;
   if (std::isfinite(t.epsilon)) sc.controller.epsilon = t.epsilon;
   sc.controller.sample_rate = t.sample_rate;
-  if (t.sample_rate == 0.0) sc.controller.delay_samples = 0;
+  sc.controller.discretization = t.discretization;
+  if (t.sample_rate == 0.0 || t.discretization == Discretization::kImplicit) sc.controller.delay_samples = 0;
   sc.integrator = s.integrator;
   if (integrator_info(s.integrator).adaptive) {
     sc.integrator_options.rtol = s.rtol;
@@ -208,8 +218,8 @@ Zoom zoom(const RunResult& run, Window w) {
 std::vector<double> accuracy_periods() { return {1e-2, 3e-3, 1e-3, 3e-4, 1e-4}; }
 std::vector<double> quick_accuracy_periods() { return {1e-2, 3e-3, 1e-3}; }
 
-Scenario accuracy_scenario(const Scenario& base, ReachingLaw law, double tau) {
-  const Treatment t{"sampled", Switching::kSign, SwitchingMode::kSmooth, kNaN, 1.0 / tau};
+Scenario accuracy_scenario(const Scenario& base, ReachingLaw law, double tau, Discretization d) {
+  const Treatment t{"sampled", Switching::kSign, SwitchingMode::kSmooth, kNaN, 1.0 / tau, d};
   return cell_scenario(base, law, t, {"rk45", "rk45", 1e-10, 1e-12, kNaN});
 }
 
@@ -225,9 +235,14 @@ AccuracyPoint accuracy_point(double tau, const Scenario& scenario, const RunResu
   return p;
 }
 
-AccuracyOrders fit_accuracy_orders(ReachingLaw law, const std::vector<AccuracyPoint>& points) {
+std::string accuracy_label(ReachingLaw law, Discretization d) {
+  return std::string(reaching_law_name(law)) + (d == Discretization::kImplicit ? "_implicit" : "");
+}
+
+AccuracyOrders fit_accuracy_orders(ReachingLaw law, const std::vector<AccuracyPoint>& points, Discretization d) {
   AccuracyOrders o;
   o.law = law;
+  o.discretization = d;
   o.points = points;
   std::vector<double> tau, sz, spsi, sdz, sdpsi;
   for (const AccuracyPoint& p : points) {

@@ -28,6 +28,7 @@ struct Treatment {
   SwitchingMode mode = SwitchingMode::kSmooth;
   double epsilon = kNaN;      // boundary layer (sat, tanh)
   double sample_rate = 0.0;   // Hz; > 0: the sampled controller with sign
+  Discretization discretization = Discretization::kExplicit;  // of the sampled sign (docs/model.md §15.5)
 };
 
 // One integrator setting of the grid.
@@ -38,13 +39,14 @@ struct IntegratorSetting {
 };
 
 // The default grid: nominal, adaptive_integral, super_twisting; sign, sign_event,
-// sat and tanh at 1e-1, 1e-2, 1e-3, sampled at 100 Hz, 1 kHz, 10 kHz; cvode_bdf,
+// sat and tanh at 1e-1, 1e-2, 1e-3, sampled at 100 Hz, 1 kHz, 10 kHz with the explicit and
+// the implicit discretisation (sampled_..., sampled_implicit_...); cvode_bdf,
 // cvode_adams, rk45 (rtol 1e-6, atol 1e-8), rk4 at h 1e-3 and 1e-4.
 std::vector<ReachingLaw> default_laws();
 std::vector<Treatment> default_treatments();
 std::vector<IntegratorSetting> default_integrators();
-// The --quick grid: nominal and super_twisting; sign, sign_event, tanh_1e-2, sampled_1kHz;
-// rk45 and rk4_h1e-3.
+// The --quick grid: nominal and super_twisting; sign, sign_event, tanh_1e-2, sampled_1kHz,
+// sampled_implicit_1kHz; rk45 and rk4_h1e-3.
 std::vector<ReachingLaw> quick_laws();
 std::vector<Treatment> quick_treatments();
 std::vector<IntegratorSetting> quick_integrators();
@@ -111,9 +113,10 @@ Zoom zoom(const RunResult& run, Window window);
 std::vector<double> accuracy_periods();
 std::vector<double> quick_accuracy_periods();
 
-// The run of one point: the paper scenario (base) with law, sign sampled at 1/tau, rk45 at
-// rtol 1e-10, atol 1e-12.
-Scenario accuracy_scenario(const Scenario& base, ReachingLaw law, double tau);
+// The run of one point: the paper scenario (base) with law, sign sampled at 1/tau with the
+// discretisation d, rk45 at rtol 1e-10, atol 1e-12.
+Scenario accuracy_scenario(const Scenario& base, ReachingLaw law, double tau,
+                           Discretization d = Discretization::kExplicit);
 
 // The measured amplitudes of one run on the steady-state window.
 struct AccuracyPoint {
@@ -125,10 +128,18 @@ AccuracyPoint accuracy_point(double tau, const Scenario& scenario, const RunResu
 // Fitted slopes against tau, with Levant's: sign 1 (S), 0 (S_dot); super-twisting 2, 1.
 struct AccuracyOrders {
   ReachingLaw law;
+  Discretization discretization = Discretization::kExplicit;
   std::vector<AccuracyPoint> points;
   OrderFit s_z, s_psi, s_dot_z, s_dot_psi;
   double theory_s = kNaN, theory_s_dot = kNaN;
 };
-AccuracyOrders fit_accuracy_orders(ReachingLaw law, const std::vector<AccuracyPoint>& points);
+// The implicit scheme keeps Levant's orders under a disturbance (S_(k+1) is the one-step
+// prediction error, of size T sup |d| for the first-order laws): the theory columns are the
+// same; what changes is the constant (docs/model.md §15.5).
+AccuracyOrders fit_accuracy_orders(ReachingLaw law, const std::vector<AccuracyPoint>& points,
+                                   Discretization d = Discretization::kExplicit);
+// "nominal", "super_twisting", "nominal_implicit", "super_twisting_implicit": the group of
+// /accuracy_orders/ and the table's label.
+std::string accuracy_label(ReachingLaw law, Discretization d);
 
 }  // namespace quadsim::chattering

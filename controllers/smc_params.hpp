@@ -27,6 +27,11 @@ enum class ReachingLaw { kNominal, kAdaptive, kAdaptiveOffset, kAdaptiveIntegral
 enum class SwitchingMode { kSmooth, kEvent };
 inline constexpr std::array<std::string_view, 2> kSwitchingModeNames = {"smooth", "event"};
 
+// Discretisation of a sampled controller's switching (docs/model.md §15.5): explicit,
+// sw_k = sw(S_k); implicit, sw_k in Sgn(S_(k+1)) with S_(k+1) predicted one sample ahead.
+enum class Discretization { kExplicit, kImplicit };
+inline constexpr std::array<std::string_view, 2> kDiscretizationNames = {"explicit", "implicit"};
+
 using ChannelGains = std::array<double, kChannelCount>;
 
 struct SmcParams {
@@ -49,6 +54,7 @@ struct SmcParams {
   // Sampled-data control (docs/model.md §15): 0 is the continuous controller.
   double sample_rate = 0.0;  // Hz
   long delay_samples = 0;    // 0, or 1: the control computed at t_k acts from t_(k+1)
+  Discretization discretization = Discretization::kExplicit;
 
   double tilt_max_deg = 35.0;        // clamp of the attitude inversion (deg)
   double filter_wn = 20.0;           // command filter natural frequency (rad/s)

@@ -1,5 +1,6 @@
 #include "quadsim/engine/closed_loop.hpp"
 
+#include "quadsim/controllers/implicit_switching.hpp"
 #include "quadsim/controllers/reaching_laws/builtin.hpp"
 
 #include <algorithm>
@@ -434,11 +435,40 @@ void ClosedLoop::rhs_held(double t, std::span<const double> x, const Held& held,
   if (layout_.rotor_offset >= 0) actuator_.rotor_derivatives(commanded, rotors, dxdt.subspan(layout_.rotor_offset, 4));
 }
 
-void ClosedLoop::sample(double t, std::span<const double> x, Sample& s) const {
+void ClosedLoop::sample(double t, std::span<const double> x, double period, Sample& s) const {
   Prepared p;
   prepare(t, x, p);
   Evaluation e;
-  finish(p, nullptr, e);  // sw(S) of the configured switching function, sign included
+  if (scenario_.controller.discretization == Discretization::kImplicit) {
+    // docs/model.md §15.5. In the controller's model each channel obeys its reaching
+    // condition, S_dot = -q sw - k S (super_twisting: -k1 |S|^(1/2) sw + v - k S, v taken
+    // for the estimate of -d, section 15.5): the equivalent part
+    // (base_j) cancels the rest. The linear part is taken at S_k (explicit), the switching
+    // part at S_(k+1) (implicit): six independent scalar inclusions.
+    const SmcParams& c = scenario_.controller;
+    SwitchValues sw{};
+    for (int j = 0; j < kChannelCount; ++j) {
+      const double S = p.control.channel[j].S;
+      const double z = S - period * c.k[j] * S;
+      if (layout_.v_offset >= 0) {  // super_twisting (the only law with integral states allowed)
+        // Its model takes the integral for the estimate of the disturbance it cancels,
+        // d_hat = -v_k, so v_k + d_hat adds no drift over the sample; v's change, -T k2
+        // zeta, enters implicitly (docs/model.md §15.5).
+        const SuperTwistingGains g = controller_.super_twisting_gains(j);
+        const ImplicitTwist r = implicit_super_twisting(z, period * g.k1, period * period * g.k2);
+        sw[j] = r.zeta;
+        // -q sw + base, base holding v_k: -(k1 |S_(k+1)|^(1/2) + T k2) zeta + v_k
+        //   = -k1 |S_(k+1)|^(1/2) zeta + v_(k+1).
+        p.control.q[j] = g.k1 * std::sqrt(std::abs(r.s_next)) + period * g.k2;
+      } else {
+        sw[j] = implicit_sign(z, period * p.control.q[j]);
+      }
+    }
+    p.control.smooth_sw = sw;  // recorded as the switch values in effect
+    finish(p, &sw, e);
+  } else {
+    finish(p, nullptr, e);  // sw(S) of the configured switching function, sign included
+  }
   const ControlCommand& ctl = e.control;
   std::copy(ctl.u.begin(), ctl.u.end(), s.held.begin());
   std::copy(p.control.q.begin(), p.control.q.end(), s.held.begin() + 4);
@@ -504,7 +534,7 @@ void SampledClosedLoop::jacobian(double t, std::span<const double> x, std::span<
 void SampledClosedLoop::sample(double t, std::span<const double> x, std::span<double> held,
                                std::span<double> next) const {
   ClosedLoop::Sample s;
-  loop_.sample(t, x, s);
+  loop_.sample(t, x, period_, s);
   std::copy(s.held.begin(), s.held.end(), held.begin());
   std::copy(x.begin(), x.end(), next.begin());
   // The command filter with the raw commands held over the period: exact.

@@ -157,15 +157,18 @@ class ClosedLoop final : public OdeSystem {
   // d(rhs_held)/dx, row-major (engine/closed_loop_jacobian.cpp): the plant's Jacobian with
   // the input held, the rotors' for dc_motor; rows and columns of the controller's states 0.
   void jacobian_held(double t, std::span<const double> x, const Held& held, std::span<double> jac) const;
-  // The controller at a sample (t, x): what it holds, and the raw attitude commands and
-  // the derivatives of its own states there (for their discrete update).
+  // The controller at a sample (t, x) of a controller sampling with period T: what it
+  // holds, and the raw attitude commands and the derivatives of its own states there (for
+  // their discrete update). With controller.discretization = "implicit" the switch values
+  // solve the one-step inclusions of docs/model.md §15.5 (T enters there only); q_j
+  // then holds the gain in effect (super_twisting: k1 |S_(k+1)|^(1/2) + T k2).
   struct Sample {
     Held held{};
     double phi_r = 0.0, theta_r = 0.0;          // rad
     std::array<double, kChannelCount> q_dot{};  // adaptive_integral
     std::array<double, kChannelCount> v_dot{};  // super_twisting
   };
-  void sample(double t, std::span<const double> x, Sample& s) const;
+  void sample(double t, std::span<const double> x, double period, Sample& s) const;
   Diagnostics diagnostics_held(double t, std::span<const double> x, const Held& held,
                                Rates rates = Rates::kWith) const;
 

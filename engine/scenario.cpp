@@ -235,6 +235,32 @@ void validate(const Scenario& s) {
           format_double(c.sample_rate), samples, format_double(s.t_final), kSampledBudgetGrowth, own,
           format_double(s.max_steps_per_second)));
   }
+  if (c.discretization == Discretization::kImplicit) {
+    // The implicit scheme chooses a value of the set-valued sign one sample ahead
+    // (docs/model.md §15.5): it needs samples, the sign, and the value held over the
+    // sample it was predicted for.
+    if (c.sample_rate == 0.0)
+      throw ConfigError(
+          "controller.discretization = \"implicit\": expected controller.sample_rate > 0 (the discretisation of a "
+          "sampled controller; the continuous controller has none)");
+    if (c.switching != Switching::kSign)
+      throw ConfigError(fmt::format(
+          "controller.discretization = \"implicit\" chooses sw in Sgn(S), the set-valued sign, but "
+          "controller.switching = \"{}\" is single-valued; set controller.switching = \"sign\" (or "
+          "discretization = \"explicit\")",
+          kSwitchingNames[static_cast<int>(c.switching)]));
+    if (c.delay_samples != 0)
+      throw ConfigError(
+          "controller.discretization = \"implicit\" predicts S over the sample its value is held, but "
+          "controller.delay_samples = 1 holds it one sample later; set delay_samples = 0 (or discretization = "
+          "\"explicit\")");
+    const ReachingLawInfo& law = reaching_law_info(c.reaching_law);
+    if (law.state == LawState::kIntegral && c.reaching_law != ReachingLaw::kSuperTwisting)
+      throw ConfigError(fmt::format(
+          "controller.discretization = \"implicit\": the reaching law \"{}\" has integral states; the implicit "
+          "scheme knows the first-order laws and super_twisting (docs/model.md §15.5)",
+          law.name));
+  }
   if (c.sample_rate > 0.0 && c.switching_mode == SwitchingMode::kEvent)
     throw ConfigError(fmt::format(
         "controller.sample_rate = {}: the sampled controller evaluates sw(S) at the samples and needs no event mode; "

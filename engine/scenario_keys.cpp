@@ -283,6 +283,10 @@ void add_fixed_and_first_component_keys(std::deque<ScenarioKey>& keys, KeyTable&
     field("controller", "delay_samples", N,
         "sampled-data controller: 0, or 1 to apply each computed control one sample late",
           [](S s) { return &s.controller.delay_samples; });
+    choice("controller", "discretization", F,
+        "sampled-data controller with sign: explicit, sw = sign(S) at the sample; implicit, sw in Sgn(S) one sample "
+        "ahead, chattering-free (docs/model.md §15.5)", kDiscretizationNames,
+           [](S s) { return &s.controller.discretization; });
     // [integrator]
     integrator_choice("integrator", "name", F, "time integrator (docs/model.md §8)");
     choice("integrator", "jacobian", F,

@@ -104,7 +104,9 @@ std::string run_summary(const std::string& name, const Scenario& scenario, const
                      integrator_info(s.integrator).adaptive ? "" : fmt::format(", h {:g}", s.integrator_options.h));
   out += fmt::format("  status: {}\n", run.status.text());
   if (s.controller.sample_rate > 0.0)
-    out += fmt::format("  controller: sampled at {:g} Hz{}, {} samples taken (docs/model.md §15)\n", s.controller.sample_rate,
+    out += fmt::format("  controller: sampled at {:g} Hz{}{}, {} samples taken (docs/model.md §15)\n",
+                       s.controller.sample_rate,
+                       s.controller.discretization == Discretization::kImplicit ? ", implicit sign" : "",
                        s.controller.delay_samples == 1 ? ", one sample late" : "", run.samples);
   out += fmt::format("  samples: {} (t = {:g} .. {:g} s)\n", whole.samples, whole.t_first, whole.t_last);
   const IntegratorStats& st = run.stats;

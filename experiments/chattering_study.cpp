@@ -190,26 +190,36 @@ void print_markdown(const std::vector<CellSummary>& cells) {
 int accuracy_orders(const config::LoadedConfig& base, bool quick, unsigned threads, const std::filesystem::path& out,
                     bool overwrite, int compression, const std::string& figures, bool plots, bool quiet) {
   const std::vector<double> periods = quick ? quick_accuracy_periods() : accuracy_periods();
-  const std::vector<ReachingLaw> laws = {ReachingLaw::kNominal, ReachingLaw::kSuperTwisting};
-  struct Job {
+  // Each law with the explicit and the implicit discretisation (docs/model.md §15.5).
+  struct Series {
     ReachingLaw law;
+    Discretization discretization;
+  };
+  const std::vector<Series> series = {{ReachingLaw::kNominal, Discretization::kExplicit},
+                                      {ReachingLaw::kSuperTwisting, Discretization::kExplicit},
+                                      {ReachingLaw::kNominal, Discretization::kImplicit},
+                                      {ReachingLaw::kSuperTwisting, Discretization::kImplicit}};
+  struct Job {
+    Series series;
     double tau;
   };
   std::vector<Job> jobs;
-  for (const ReachingLaw law : laws)
-    for (const double tau : periods) jobs.push_back({law, tau});
+  for (const Series& sr : series)
+    for (const double tau : periods) jobs.push_back({sr, tau});
   check_output(out, overwrite);
   if (plots) check_output_folder(figures);
   if (!quiet)
-    fmt::print("accuracy orders: {} runs (nominal and super_twisting with sign, sampled at tau = {}), t = 0 .. {:g} s\n",
+    fmt::print("accuracy orders: {} runs (nominal and super_twisting with sign, explicit and implicit, sampled at "
+               "tau = {}), t = 0 .. {:g} s\n",
                jobs.size(), fmt::join(periods, ", "), base.scenario.t_final);
   std::vector<AccuracyPoint> points(jobs.size());
   Progress progress(jobs.size(), "tau", quiet);
   parallel_for(jobs.size(), threads, [&](std::size_t i) {
-    const Scenario sc = accuracy_scenario(base.scenario, jobs[i].law, jobs[i].tau);
+    const Series& sr = jobs[i].series;
+    const Scenario sc = accuracy_scenario(base.scenario, sr.law, jobs[i].tau, sr.discretization);
     const RunResult run = simulate(sc, {.record_steps = true});
     points[i] = accuracy_point(jobs[i].tau, sc, run);
-    progress.done(fmt::format("{:g} s {}", jobs[i].tau, law_name(jobs[i].law)), run);
+    progress.done(fmt::format("{:g} s {}", jobs[i].tau, accuracy_label(sr.law, sr.discretization)), run);
   });
 
   ResultsFile file = create_results(out, overwrite);
@@ -227,14 +237,15 @@ int accuracy_orders(const config::LoadedConfig& base, bool quick, unsigned threa
     fmt::print("| reaching law | quantity | slope | Levant | tau = {} |\n", fmt::join(periods, " | "));
     fmt::print("|---|---|---|---|{}\n", separator);
   }
-  for (std::size_t l = 0; l < laws.size(); ++l) {
+  for (std::size_t l = 0; l < series.size(); ++l) {
     const std::vector<AccuracyPoint> pts(points.begin() + static_cast<long>(l * periods.size()),
                                          points.begin() + static_cast<long>((l + 1) * periods.size()));
-    const AccuracyOrders o = fit_accuracy_orders(laws[l], pts);
+    const AccuracyOrders o = fit_accuracy_orders(series[l].law, pts, series[l].discretization);
+    const std::string label = accuracy_label(series[l].law, series[l].discretization);
     const auto row = [&](const char* what, const OrderFit& f, double theory, double AccuracyPoint::*m) {
       std::string values;
       for (const AccuracyPoint& p : pts) values += fmt::format(" {:.3e} |", p.*m);
-      if (!quiet) fmt::print("| {} | {} | {:.3f} | {:g} |{}\n", law_name(laws[l]), what, f.order, theory, values);
+      if (!quiet) fmt::print("| {} | {} | {:.3f} | {:g} |{}\n", label, what, f.order, theory, values);
     };
     row("max abs S_z", o.s_z, o.theory_s, &AccuracyPoint::s_z);
     row("max abs S_psi", o.s_psi, o.theory_s, &AccuracyPoint::s_psi);
@@ -251,7 +262,7 @@ int accuracy_orders(const config::LoadedConfig& base, bool quick, unsigned threa
     column("S_psi", &AccuracyPoint::s_psi);
     column("S_z_dot", &AccuracyPoint::s_dot_z);
     column("S_psi_dot", &AccuracyPoint::s_dot_psi);
-    file.write_columns("/accuracy_orders/" + law_name(laws[l]), cols,
+    file.write_columns("/accuracy_orders/" + label, cols,
                        {{"order_S_z", o.s_z.order},
                         {"order_S_psi", o.s_psi.order},
                         {"order_S_z_dot", o.s_dot_z.order},
@@ -261,7 +272,9 @@ int accuracy_orders(const config::LoadedConfig& base, bool quick, unsigned threa
                         {"theory_S", o.theory_s},
                         {"theory_S_dot", o.theory_s_dot},
                         {"window", std::vector<double>{w.t_a, w.t_b}},
-                        {"integrator", std::string("rk45 rtol 1e-10 atol 1e-12")}});
+                        {"integrator", std::string("rk45 rtol 1e-10 atol 1e-12")},
+                        {"reaching_law", law_name(series[l].law)},
+                        {"discretization", std::string(kDiscretizationNames[static_cast<int>(series[l].discretization)])}});
   }
   if (!quiet)
     fmt::print(
@@ -297,15 +310,18 @@ int main(int argc, char** argv) {
   add_common_options(app, common,
                      kConfigFile | kSet | kOut | kFigures | kOverwrite | kCompression | kNoPlots | kQuiet, texts);
   app.add_flag("--quick", quick,
-               "a small grid (nominal, super_twisting; sign, sign_event, tanh_1e-2, sampled_1kHz; rk45, rk4_h1e-3) on "
+               "a small grid (nominal, super_twisting; sign, sign_event, tanh_1e-2, sampled_1kHz, sampled_implicit_1kHz; rk45, "
+               "rk4_h1e-3) on "
                "t = 0 .. 4 s with a 20000-step budget; with --accuracy-orders: tau = 1e-2, 3e-3, 1e-3");
   app.add_flag("--accuracy-orders", orders,
-               "measure Levant's accuracy orders: max abs S and S_dot against the sampling period (docs/model.md §16.3)");
+               "measure Levant's accuracy orders: max abs S and S_dot against the sampling period, explicit and implicit "
+               "sign (docs/model.md §16.3)");
   app.add_option("--laws", laws_arg, "comma-separated reaching laws (default nominal,adaptive_integral,super_twisting)")
       ->delimiter(',');
   app.add_option("--treatments", treatments_arg,
                  "comma-separated treatments (default sign,sign_event,sat_1e-1,sat_1e-2,sat_1e-3,tanh_1e-1,tanh_1e-2,"
-                 "tanh_1e-3,sampled_100Hz,sampled_1kHz,sampled_10kHz)")
+                 "tanh_1e-3,sampled_100Hz,sampled_1kHz,sampled_10kHz,sampled_implicit_100Hz,sampled_implicit_1kHz,"
+                 "sampled_implicit_10kHz)")
       ->delimiter(',');
   app.add_option("--integrators", integrators_arg,
                  "comma-separated integrator settings (default cvode_bdf,cvode_adams,rk45,rk4_h1e-3,rk4_h1e-4)")

@@ -13,9 +13,14 @@ A grid file (docs/results_format.md §5: /summary, /references, /zoom) gives
                             scale, for cells that show integrator-made (sign in the RHS,
                             fixed step) against controller-made (sampled) chattering and
                             the exact solution, with each cell's TV of U2 on steps and grid
+    deployment_tv_vs_rate   total variation of U1 per second on the accepted steps against
+                            the sampling rate, explicit and implicit sampled sign (rk45
+                            cells), with the event-mode and boundary-layer values
+    implicit_zoom_100Hz     U1 on the accepted steps of the zoom window at 100 Hz, explicit
+                            against implicit
 An --accuracy-orders file (/accuracy_orders) gives
     accuracy_orders         max abs S and S_dot against the sampling period, log-log, with
-                            the fitted slopes and Levant's
+                            the fitted slopes and Levant's, explicit and implicit schemes
 Every number drawn is in the file. FIGDIR/index.txt lists the figures with a caption.
 Bad input (a missing file, one that is not HDF5 or not chattering_study's) is one line on
 stderr and exit code 2.
@@ -194,21 +199,91 @@ def zoom_figure(figs, f):
     return fig
 
 
+RATES = (("100Hz", 100.0), ("1kHz", 1e3), ("10kHz", 1e4))
+
+
+def deployment_figure(figs, f):
+    """What to deploy (docs/model.md §15.5): TV of U1 on the accepted steps against the
+    sampling rate, explicit against implicit sign, per law, with the event-mode value (the
+    exact continuous-time solution) as a line; rk45 cells, cvode_bdf for event mode."""
+    s = f["summary"]
+    cells = dict(zip(strings(s["cell"]), s["tv_U_steps"][()][:, 0]))
+    laws = [law for law in dict.fromkeys(strings(s["reaching_law"]))
+            if any(f"{law}/sampled_implicit_{r}/rk45" in cells for r, _ in RATES)]
+    if not laws:
+        return
+    fig, axes = plt.subplots(1, len(laws), figsize=(4.6 * len(laws), 4.0), squeeze=False)
+    for ax, law in zip(axes[0], laws):
+        for prefix, label, marker in (("sampled", "explicit: sw = sign(S_k)", "o"),
+                                      ("sampled_implicit", "implicit: sw in Sgn(S_(k+1))", "s")):
+            pts = [(rate, cells[f"{law}/{prefix}_{r}/rk45"]) for r, rate in RATES if f"{law}/{prefix}_{r}/rk45" in cells]
+            if pts:
+                ax.loglog(*zip(*pts), marker=marker, label=label)
+        event = cells.get(f"{law}/sign_event/cvode_bdf", np.nan)
+        if np.isfinite(event) and event > 0:
+            ax.axhline(event, color="k", ls="--", lw=1, label=f"event mode (exact): {event:.3g} N/s")
+        for treatment, ls in (("tanh_1e-2", ":"), ("sat_1e-2", "-.")):
+            v = cells.get(f"{law}/{treatment}/cvode_bdf", np.nan)
+            if np.isfinite(v) and v > 0:
+                ax.axhline(v, color="0.5", ls=ls, lw=1, label=f"{treatment.replace('_', ' eps ')}: {v:.3g} N/s")
+        ax.set_title(law, fontsize=10)
+        ax.set_xlabel("sampling rate [Hz]")
+        ax.set_ylabel("TV of U1 per second, accepted steps [N/s]")
+        ax.grid(True, which="both", lw=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle("What to deploy: the sampled sign, explicit against implicit, and the continuous-time values",
+                 fontsize=10)
+    fig.tight_layout()
+    figs.save(fig, "deployment_tv_vs_rate",
+              "total variation of U1 per second on the accepted steps against the sampling rate, explicit and "
+              "implicit sampled sign (rk45), with event mode's and the boundary layers' values (cvode_bdf)")
+
+
+def implicit_zoom_figure(figs, f):
+    """U1 on the accepted steps of the zoom window at 100 Hz: explicit against implicit,
+    each law a row, one axis per row (the implicit U1 moves by far less)."""
+    rows = []
+    for law in ("nominal", "adaptive_integral", "super_twisting"):
+        pair = [f"zoom/{law}/{tr}_100Hz/rk45" for tr in ("sampled", "sampled_implicit")]
+        if all(p in f and f[p]["t"].shape[0] > 1 for p in pair):
+            rows.append((law, pair))
+    if not rows:
+        return
+    fig, axes = plt.subplots(len(rows), 1, figsize=(10, 2.3 * len(rows) + 1.0), sharex=True, squeeze=False)
+    for ax, (law, pair) in zip(axes[:, 0], rows):
+        for path, label, color in zip(pair, ("explicit", "implicit"), ("tab:blue", "tab:orange")):
+            g = f[path]
+            ax.plot(g["t"][()], g["control"][()][:, 0], "-", lw=0.7, marker=".", ms=3.5, color=color,
+                    label=f"{label} ({g['t'].shape[0]} accepted steps)")
+        ax.set_ylabel("U1 [N]", fontsize=8)
+        ax.set_title(f"{law}, sign sampled at 100 Hz", fontsize=9, loc="left")
+        ax.grid(True, alpha=0.4)
+        ax.legend(fontsize=7)
+    axes[-1, 0].set_xlabel("t [s]")
+    fig.tight_layout()
+    figs.save(fig, "implicit_zoom_100Hz",
+              "U1 on every accepted step of the zoom window at 100 Hz, explicit against implicit sampled sign (rk45)")
+
+
 def accuracy_figure(figs, f):
     group = f["accuracy_orders"]
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.2))
-    for law, marker in (("nominal", "o"), ("super_twisting", "s")):
-        if law not in group:
+    # explicit schemes solid, implicit ones dashed (docs/model.md §15.5); S_psi dotted
+    series = (("nominal", "o", "tab:blue", "-"), ("super_twisting", "s", "tab:red", "-"),
+              ("nominal_implicit", "o", "tab:cyan", "--"), ("super_twisting_implicit", "s", "tab:orange", "--"))
+    for label, marker, color, ls in series:
+        if label not in group:
             continue
-        g = group[law]
+        g = group[label]
         tau = g["tau"][()]
         for ax, (key, attr) in zip(axes, (("S_z", "order_S_z"), ("S_z_dot", "order_S_z_dot"))):
             y = g[key][()]
             theory = g.attrs["theory_S"] if key == "S_z" else g.attrs["theory_S_dot"]
-            ax.loglog(tau, y, marker=marker, label=f"{law}: slope {g.attrs[attr]:.2f} (Levant {theory:g})")
+            ax.loglog(tau, y, marker=marker, color=color, ls=ls,
+                      label=f"{label}: slope {g.attrs[attr]:.2f} (Levant {theory:g})")
         ys = g["S_psi"][()]
-        axes[0].loglog(tau, ys, marker=marker, ls=":", alpha=0.7,
-                       label=f"{law} S_psi: slope {g.attrs['order_S_psi']:.2f}")
+        axes[0].loglog(tau, ys, marker=marker, color=color, ls=":", alpha=0.7,
+                       label=f"{label} S_psi: slope {g.attrs['order_S_psi']:.2f}")
     for ax, what in zip(axes, ("max abs S_z [m/s]", "max abs S_z_dot [m/s^2]")):
         ax.set_xlabel("sampling period tau [s]")
         ax.set_ylabel(what)
@@ -246,8 +321,10 @@ def main():
             heatmap(figs, s, s["error_angles_positions"][()], "error_heatmap",
                     "Error against the reference: max abs(x - x_ref), angles and positions",
                     "max error [rad, m]", "max over the run of abs(x - x_ref) in angles and positions, per cell")
+            deployment_figure(figs, f)
             if "zoom" in f:
                 zoom_figure(figs, f)
+                implicit_zoom_figure(figs, f)
         if "accuracy_orders" in f:
             accuracy_figure(figs, f)
         figs.write_index()

@@ -32,19 +32,19 @@ TEST_F(ChatteringStudyTest, QuickGridStructureAndNumbers) {
   // The Markdown table (stdout) and the progress lines (stderr).
   EXPECT_NE(o.text.find("| reaching law | treatment | integrator | status |"), std::string::npos) << o.text;
   EXPECT_NE(o.text.find("| nominal | sampled_1kHz | rk45 | ok |"), std::string::npos) << o.text;
-  EXPECT_NE(o.text.find("[ 16/16] cell"), std::string::npos) << o.text;
+  EXPECT_NE(o.text.find("[ 20/20] cell"), std::string::npos) << o.text;
 
   const Hdf5Reader f(two);
   EXPECT_EQ(f.string_attribute("/", "program"), "chattering_study");
   EXPECT_EQ(f.string_attribute("/", "study.laws"), "nominal,super_twisting");
-  EXPECT_EQ(f.string_attribute("/", "study.treatments"), "sign,sign_event,tanh_1e-2,sampled_1kHz");
+  EXPECT_EQ(f.string_attribute("/", "study.treatments"), "sign,sign_event,tanh_1e-2,sampled_1kHz,sampled_implicit_1kHz");
   EXPECT_EQ(f.string_attribute("/", "study.integrators"), "rk45,rk4_h1e-3");
   const std::vector<std::string> cells = f.strings("/summary/cell");
-  ASSERT_EQ(cells.size(), 16u);
+  ASSERT_EQ(cells.size(), 20u);
   EXPECT_EQ(cells.front(), "nominal/sign/rk45");
-  EXPECT_EQ(f.shape("/summary/tv_U_steps"), (std::vector<std::size_t>{16, 4}));
-  EXPECT_EQ(f.shape("/summary/S_amplitude"), (std::vector<std::size_t>{16, 6}));
-  EXPECT_EQ(f.strings("/references/name").size(), 6u);
+  EXPECT_EQ(f.shape("/summary/tv_U_steps"), (std::vector<std::size_t>{20, 4}));
+  EXPECT_EQ(f.shape("/summary/S_amplitude"), (std::vector<std::size_t>{20, 6}));
+  EXPECT_EQ(f.strings("/references/name").size(), 8u);
   EXPECT_TRUE(f.exists("/zoom/nominal/sampled_1kHz/rk45/control"));
 
   const std::vector<long> codes = f.longs("/summary/status_code"), samples = f.longs("/summary/samples"),
@@ -70,6 +70,16 @@ TEST_F(ChatteringStudyTest, QuickGridStructureAndNumbers) {
   const std::size_t twisting = row_of(cells, "super_twisting/sampled_1kHz/rk45");
   EXPECT_LT(amplitude[twisting * 6 + 5], 1e-4);
   EXPECT_LT(tv_steps[twisting * 4 + 0], 0.01 * tv_steps[sampled * 4 + 0]);
+  // The implicit sign at 1 kHz (docs/model.md §15.5): the input as calm as event mode's
+  // (TV U1 1.36 against 721 N/s explicit on 20 s; here 4 s), S_z within T sup|d| = 2e-3.
+  const std::size_t implicit = row_of(cells, "nominal/sampled_implicit_1kHz/rk45");
+  EXPECT_EQ(codes[implicit], 0);
+  EXPECT_EQ(samples[implicit], 4001);
+  EXPECT_LT(tv_steps[implicit * 4 + 0], 0.02 * tv_steps[sampled * 4 + 0]);
+  EXPECT_LT(amplitude[implicit * 6 + 5], 0.6 * amplitude[sampled * 6 + 5]);
+  const std::size_t implicit_twisting = row_of(cells, "super_twisting/sampled_implicit_1kHz/rk45");
+  EXPECT_EQ(codes[implicit_twisting], 0);
+  EXPECT_LT(amplitude[implicit_twisting * 6 + 5], amplitude[twisting * 6 + 5]);
   // A smooth law with rk45 at rtol 1e-6 against its cvode_bdf reference at 1e-12: the
   // accuracy of docs/model.md §11 (~1e-5 at rtol 1e-6).
   const std::size_t smooth = row_of(cells, "nominal/tanh_1e-2/rk45");
@@ -114,6 +124,14 @@ TEST_F(ChatteringStudyTest, AccuracyOrdersMatchLevant) {
   EXPECT_NEAR(order("super_twisting", "S_z_dot"), 1.0, 0.25);
   EXPECT_NEAR(order("super_twisting", "S_psi_dot"), 1.0, 0.25);
   EXPECT_EQ(f.double_attribute("/accuracy_orders/super_twisting", "theory_S"), 2.0);
+  // The implicit schemes (docs/model.md §15.5): the first-order law keeps S within T sup|d|
+  // (order 1, half the explicit amplitude) and S_dot falls with tau instead of staying at
+  // 2 q0; super-twisting keeps its orders 2 and 1.
+  EXPECT_NEAR(order("nominal_implicit", "S_z"), 1.0, 0.25);
+  EXPECT_NEAR(order("nominal_implicit", "S_z_dot"), 1.0, 0.25);
+  EXPECT_NEAR(order("super_twisting_implicit", "S_z"), 2.0, 0.25);
+  EXPECT_NEAR(order("super_twisting_implicit", "S_z_dot"), 1.0, 0.25);
+  EXPECT_EQ(f.string_attribute("/accuracy_orders/nominal_implicit", "discretization"), "implicit");
 }
 
 TEST_F(ChatteringStudyTest, BadInputWritesNothing) {
