@@ -133,9 +133,10 @@ struct AccuracyOrders {
   OrderFit s_z, s_psi, s_dot_z, s_dot_psi;
   double theory_s = kNaN, theory_s_dot = kNaN;
 };
-// The implicit scheme keeps Levant's orders under a disturbance (S_(k+1) is the one-step
-// prediction error, of size T sup |d| for the first-order laws): the theory columns are the
-// same; what changes is the constant (docs/model.md §15.5).
+// The theory columns are Levant's orders of the law, for either discretisation: the
+// implicit first-order law keeps S within T sup |d| (order 1, half the explicit constant)
+// and does better than Levant's S_dot order (1 against 0); implicit super-twisting keeps
+// 2 and 1 with smaller constants (docs/model.md §15.5, §16.3).
 AccuracyOrders fit_accuracy_orders(ReachingLaw law, const std::vector<AccuracyPoint>& points,
                                    Discretization d = Discretization::kExplicit);
 // "nominal", "super_twisting", "nominal_implicit", "super_twisting_implicit": the group of

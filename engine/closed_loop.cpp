@@ -441,10 +441,10 @@ void ClosedLoop::sample(double t, std::span<const double> x, double period, Samp
   Evaluation e;
   if (scenario_.controller.discretization == Discretization::kImplicit) {
     // docs/model.md §15.5. In the controller's model each channel obeys its reaching
-    // condition, S_dot = -q sw - k S (super_twisting: -k1 |S|^(1/2) sw + v - k S, v taken
-    // for the estimate of -d, section 15.5): the equivalent part
-    // (base_j) cancels the rest. The linear part is taken at S_k (explicit), the switching
-    // part at S_(k+1) (implicit): six independent scalar inclusions.
+    // condition, S_dot = -q sw - k S (super_twisting: -k1 |S|^(1/2) sw + v - k S + d with
+    // d estimated by -v): the equivalent part base_j cancels the rest. The linear part is
+    // taken at S_k (explicit), the switching part at S_(k+1) (implicit): six independent
+    // scalar inclusions.
     const SmcParams& c = scenario_.controller;
     SwitchValues sw{};
     for (int j = 0; j < kChannelCount; ++j) {
