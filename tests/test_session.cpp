@@ -213,6 +213,18 @@ TEST_P(EveryIntegratorSession, StepBudgetCountsEverySegment) {
   EXPECT_EQ(session->advance_to(1.0).outcome, Advance::Outcome::kReached);
 }
 
+// A limit of the session (deadline, stop flag) that ended an advance from 0.5 to 1.0: it
+// stopped at the first step check past 0.5, and without the limit a reset goes on to 1.0.
+void expect_stopped_at_the_first_check_then_resumes(IntegratorSession& session, const Advance& ended,
+                                                     long steps_before, const std::vector<double>& x0) {
+  EXPECT_GE(ended.t, 0.5);
+  EXPECT_LT(ended.t, 1.0);
+  EXPECT_LE(session.stats().steps, steps_before + 1);
+  session.set_limits({});
+  session.reset(0.0, x0);
+  EXPECT_EQ(session.advance_to(1.0).outcome, Advance::Outcome::kReached);
+}
+
 // The wall-time deadline is the session's too: past it, advance_to fails with TIME_BUDGET
 // at the first step check, keeps the point it reached, and a reset without it goes on.
 TEST_P(EveryIntegratorSession, DeadlineEndsTheAdvance) {
@@ -227,12 +239,7 @@ TEST_P(EveryIntegratorSession, DeadlineEndsTheAdvance) {
   ASSERT_EQ(late.outcome, Advance::Outcome::kFailed);
   EXPECT_EQ(late.status.code, RunStatus::Code::kTimeBudget);
   EXPECT_EQ(late.flag, "TIME_BUDGET");
-  EXPECT_GE(late.t, 0.5);
-  EXPECT_LT(late.t, 1.0);
-  EXPECT_LE(session->stats().steps, steps_before + 1);  // stopped at the first check
-  session->set_limits({});
-  session->reset(0.0, x0);
-  EXPECT_EQ(session->advance_to(1.0).outcome, Advance::Outcome::kReached);
+  expect_stopped_at_the_first_check_then_resumes(*session, late, steps_before, x0);
 }
 
 // A stop request is the session's too: with the flag false the advance is the same as
@@ -259,12 +266,7 @@ TEST_P(EveryIntegratorSession, StopFlagEndsTheAdvance) {
   EXPECT_EQ(stopped.flag, "INTERRUPTED");
   EXPECT_NE(stopped.status.message.find("INTERRUPTED: stopped on request at t = "), std::string::npos)
       << stopped.status.message;
-  EXPECT_GE(stopped.t, 0.5);
-  EXPECT_LT(stopped.t, 1.0);
-  EXPECT_LE(session->stats().steps, steps_before + 1);  // stopped at the first check
-  session->set_limits({});
-  session->reset(0.0, x0);
-  EXPECT_EQ(session->advance_to(1.0).outcome, Advance::Outcome::kReached);
+  expect_stopped_at_the_first_check_then_resumes(*session, stopped, steps_before, x0);
 }
 
 // After a root the method has integrated to the end of the step it found the root in: a

@@ -75,18 +75,23 @@ hobj_ref_t reference(hid_t object) {
 }
 
 // DIMENSION_LIST: per axis, the scales attached to it (variable-length, object references).
+// A one-dimensional attribute of count elements of type (closed here) on object.
+void write_vector_attribute(hid_t object, const char* name, hid_t type, hsize_t count, const void* data) {
+  const hid_t space = H5Screate_simple(1, &count, nullptr);
+  const hid_t attribute = space >= 0 ? H5Acreate2(object, name, type, space, H5P_DEFAULT, H5P_DEFAULT) : -1;
+  const herr_t status = attribute >= 0 ? H5Awrite(attribute, type, data) : -1;
+  if (attribute >= 0) H5Aclose(attribute);
+  if (space >= 0) H5Sclose(space);
+  H5Tclose(type);
+  checked(space, "H5Screate_simple");
+  checked(status, "H5Awrite");
+}
+
 void write_dimension_list(hid_t dataset, std::vector<hobj_ref_t> scales) {
   std::vector<hvl_t> axes;
   for (hobj_ref_t& scale : scales) axes.push_back({1, &scale});
-  const hsize_t rank = axes.size();
-  const hid_t type = checked(H5Tvlen_create(H5T_STD_REF_OBJ), "H5Tvlen_create");
-  const hid_t space = checked(H5Screate_simple(1, &rank, nullptr), "H5Screate_simple");
-  const hid_t attribute = H5Acreate2(dataset, "DIMENSION_LIST", type, space, H5P_DEFAULT, H5P_DEFAULT);
-  const herr_t status = attribute >= 0 ? H5Awrite(attribute, type, axes.data()) : -1;
-  if (attribute >= 0) H5Aclose(attribute);
-  H5Sclose(space);
-  H5Tclose(type);
-  checked(status, "H5Awrite");
+  write_vector_attribute(dataset, "DIMENSION_LIST", checked(H5Tvlen_create(H5T_STD_REF_OBJ), "H5Tvlen_create"),
+                         axes.size(), axes.data());
 }
 
 // REFERENCE_LIST: the datasets attached to the scale and their axes (H5DS's ds_list_t).
@@ -99,14 +104,7 @@ void write_reference_list(hid_t scale, const std::vector<ReferenceListEntry>& en
   const hid_t type = checked(H5Tcreate(H5T_COMPOUND, sizeof(ReferenceListEntry)), "H5Tcreate");
   H5Tinsert(type, "dataset", HOFFSET(ReferenceListEntry, dataset), H5T_STD_REF_OBJ);
   H5Tinsert(type, "dimension", HOFFSET(ReferenceListEntry, axis), H5T_NATIVE_INT);
-  const hsize_t n = entries.size();
-  const hid_t space = checked(H5Screate_simple(1, &n, nullptr), "H5Screate_simple");
-  const hid_t attribute = H5Acreate2(scale, "REFERENCE_LIST", type, space, H5P_DEFAULT, H5P_DEFAULT);
-  const herr_t status = attribute >= 0 ? H5Awrite(attribute, type, entries.data()) : -1;
-  if (attribute >= 0) H5Aclose(attribute);
-  H5Sclose(space);
-  H5Tclose(type);
-  checked(status, "H5Awrite");
+  write_vector_attribute(scale, "REFERENCE_LIST", type, entries.size(), entries.data());
 }
 
 }  // namespace

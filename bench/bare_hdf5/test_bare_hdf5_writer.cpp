@@ -196,27 +196,40 @@ std::map<std::string, ObjectRecord> read_objects(const fs::path& path) {
   return objects;
 }
 
-TEST(BareHdf5Writer, WritesTheFileOfTheEnginesRunStreamWriter) {
-  const fs::path dir = fs::temp_directory_path() / ("quadsim_bare_hdf5_" + std::to_string(::getpid()));
+// The paper scenario with rk45, streamed at once into DIR/engine.h5 by the engine's
+// RunStreamWriter (compression 0 if asked, else its default) and into DIR/bare.h5 by the
+// bare writer; with_steps: the accepted steps and the events too.
+struct BothWritten {
+  Attributes group_attributes;
+  int chunks = 0;  // streamed to both
+};
+BothWritten write_both(const fs::path& dir, bool uncompressed, bool with_steps) {
   fs::create_directories(dir);
   const quadsim::config::LoadedConfig cfg = quadsim::config::load_config(std::nullopt, {"integrator.name=rk45"});
   const Attributes file_attributes = quadsim::ensemble::program_file_attributes(cfg, "simulate");
-
   quadsim::ResultsFile results = quadsim::ResultsFile::create(dir / "engine.h5", /*overwrite=*/true);
-  results.set_compression(0);
+  if (uncompressed) results.set_compression(0);
   results.set_file_attributes(file_attributes);
-  quadsim::RunStreamWriter engine(results, "run", false, false);
+  quadsim::RunStreamWriter engine(results, "run", with_steps, with_steps);
   quadsim::bench::BareHdf5Writer bare(dir / "bare.h5", "run", file_attributes);
   TeeSink tee(engine, bare);
   quadsim::RunOptions options;
   options.sink = &tee;
+  options.record_steps = with_steps;
   const RunResult run = quadsim::simulate(cfg.scenario, options);
   const Attributes attributes = quadsim::ensemble::run_attributes(cfg.scenario, run);
   engine.finish(run, attributes);
   results.commit();
-  const Attributes group_attributes = quadsim::run_group_attributes(run, attributes);
-  bare.finish(group_attributes);
-  EXPECT_EQ(tee.chunks, 2);  // 2001 rows: one whole chunk of 1024 rows streamed during the run, then the rest
+  BothWritten out{quadsim::run_group_attributes(run, attributes), tee.chunks};
+  bare.finish(out.group_attributes);
+  return out;
+}
+
+TEST(BareHdf5Writer, WritesTheFileOfTheEnginesRunStreamWriter) {
+  const fs::path dir = fs::temp_directory_path() / ("quadsim_bare_hdf5_" + std::to_string(::getpid()));
+  const BothWritten written = write_both(dir, /*uncompressed=*/true, /*with_steps=*/false);
+  const Attributes& group_attributes = written.group_attributes;
+  EXPECT_EQ(written.chunks, 2);  // 2001 rows: one whole chunk of 1024 rows streamed during the run, then the rest
 
   const auto expected = read_objects(dir / "engine.h5");
   const auto actual = read_objects(dir / "bare.h5");
@@ -404,23 +417,7 @@ void expect_scales_of_h5ds(const fs::path& path) {
 
 TEST(BareHdf5Writer, DimensionScalesAreThoseOfTheHighLevelLibrary) {
   const fs::path dir = fs::temp_directory_path() / ("quadsim_bare_hdf5_scales_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  const quadsim::config::LoadedConfig cfg = quadsim::config::load_config(std::nullopt, {"integrator.name=rk45"});
-  const Attributes file_attributes = quadsim::ensemble::program_file_attributes(cfg, "simulate");
-  // The engine's whole layout: events and the steps/ group too.
-  quadsim::ResultsFile results = quadsim::ResultsFile::create(dir / "engine.h5", /*overwrite=*/true);
-  results.set_file_attributes(file_attributes);
-  quadsim::RunStreamWriter engine(results, "run", true, true);
-  quadsim::bench::BareHdf5Writer bare(dir / "bare.h5", "run", file_attributes);
-  TeeSink tee(engine, bare);
-  quadsim::RunOptions options;
-  options.sink = &tee;
-  options.record_steps = true;
-  const RunResult run = quadsim::simulate(cfg.scenario, options);
-  const Attributes attributes = quadsim::ensemble::run_attributes(cfg.scenario, run);
-  engine.finish(run, attributes);
-  results.commit();
-  bare.finish(quadsim::run_group_attributes(run, attributes));
+  write_both(dir, /*uncompressed=*/false, /*with_steps=*/true);  // the whole layout: events and steps/ too
   expect_scales_of_h5ds(dir / "engine.h5");
   expect_scales_of_h5ds(dir / "bare.h5");
   fs::remove_all(dir);

@@ -107,6 +107,22 @@ def assert_python_runs_during(call):
     assert max(gaps) < 0.5 * duration, (max(gaps), duration)
 
 
+def sweep_stopped_by_ctrl_c(spec, out, after, **kwargs):
+    """quadsim.sweep(spec, out=out, **kwargs) with Ctrl-C after `after` seconds (simulated
+    by interrupt_main, which runs SIGINT's Python handler); checks that it raised
+    KeyboardInterrupt."""
+    import _thread
+    import threading
+
+    import quadsim
+
+    timer = threading.Timer(after, _thread.interrupt_main)
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        quadsim.sweep(spec, out=out, **kwargs)
+    timer.join()
+
+
 @pytest.fixture
 def write_toml(tmp_path):
     def write(text, name="config.toml"):

@@ -2,7 +2,6 @@
 equals the /sweep table the binary writes for the same specification, row for row
 (wall times aside, they are measurements); the thread count changes nothing; a bad
 specification raises ConfigError with the binary's one-line message before any run."""
-import _thread
 import re
 import subprocess
 import threading
@@ -13,7 +12,7 @@ import pandas as pd
 import pytest
 
 import quadsim
-from conftest import BIN_DIR, assert_python_runs_during
+from conftest import BIN_DIR, assert_python_runs_during, sweep_stopped_by_ctrl_c
 
 # Sixteen short runs (milliseconds each): a variant axis, grid axes of a float, a name
 # and an integer, a random axis, two samples per cell; the runs with max_steps = 200
@@ -276,11 +275,7 @@ def test_ctrl_c_keeps_the_finished_rows_and_resume_completes_them(tmp_path, caps
     # arrives after 0.3 s, an eighth of the sweep's time.
     spec = {"integrator": {"name": "rk4", "h": 2e-4}, "sweep": {"samples": 12}}
     out = tmp_path / "stopped.h5"
-    timer = threading.Timer(0.3, _thread.interrupt_main)
-    timer.start()
-    with pytest.raises(KeyboardInterrupt):
-        quadsim.sweep(spec, threads=1, out=out)
-    timer.join()
+    sweep_stopped_by_ctrl_c(spec, out, 0.3, threads=1)
     err = capsys.readouterr().err
     assert re.search(r"quadsim.sweep: stopped after \d+ of 12 runs; .* resume=True", err), err
     with h5py.File(out, "r") as f:

@@ -3,18 +3,15 @@ column coordinates and units that xr.open_dataset(..., engine="h5netcdf") reads,
 files of simulate, of quadsim.save and of a sweep (its summary table and its kept runs,
 after an interrupted sweep was resumed); Run.to_xarray() is the file opened with xarray,
 and Run.dataframe carries the units."""
-import _thread
 import sys
-import threading
 
 import h5netcdf  # noqa: F401 (the engine of xr.open_dataset: a dependency, not optional)
 import h5py
-import numpy as np
 import pytest
 import xarray as xr
 
 import quadsim
-from conftest import run_simulate
+from conftest import run_simulate, sweep_stopped_by_ctrl_c
 
 EVENT_TOML = ('[scenario]\nt_final = 2.0\n[controller]\nswitching = "sign"\nswitching_mode = "event"\n'
               '[integrator]\nname = "rk45"\n')
@@ -125,11 +122,7 @@ def test_a_resumed_sweep_file_opens_with_xarray(tmp_path, capsys):
     spec = {"scenario": {"t_final": 4.0}, "integrator": {"name": "rk4", "h": 5e-5},
             "sweep": {"samples": 10, "save_trajectories": "all"}}
     out = tmp_path / "sweep.h5"
-    timer = threading.Timer(0.3, _thread.interrupt_main)
-    timer.start()
-    with pytest.raises(KeyboardInterrupt):
-        quadsim.sweep(spec, threads=1, out=out)
-    timer.join()
+    sweep_stopped_by_ctrl_c(spec, out, 0.3, threads=1)
     assert "resume=True" in capsys.readouterr().err
     frame = quadsim.sweep(spec, threads=2, out=out, resume=True)
     table = xr.open_dataset(out, group="sweep", engine="h5netcdf").load()
