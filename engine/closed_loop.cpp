@@ -444,9 +444,10 @@ void ClosedLoop::sample(double t, std::span<const double> x, double period, Samp
     // condition, S_dot = -q sw - k S (super_twisting: -k1 |S|^(1/2) sw + v - k S + d with
     // d estimated by -v): the equivalent part base_j cancels the rest. The linear part is
     // taken at S_k (explicit), the switching part at S_(k+1) (implicit): six independent
-    // scalar inclusions.
+    // scalar inclusions. The values go where finish() reads the configured function's:
+    // they are the ones in effect, and the ones recorded.
     const SmcParams& c = scenario_.controller;
-    SwitchValues sw{};
+    SwitchValues& sw = p.control.smooth_sw;
     for (int j = 0; j < kChannelCount; ++j) {
       const double S = p.control.channel[j].S;
       const double z = S - period * c.k[j] * S;
@@ -464,11 +465,8 @@ void ClosedLoop::sample(double t, std::span<const double> x, double period, Samp
         sw[j] = implicit_sign(z, period * p.control.q[j]);
       }
     }
-    p.control.smooth_sw = sw;  // recorded as the switch values in effect
-    finish(p, &sw, e);
-  } else {
-    finish(p, nullptr, e);  // sw(S) of the configured switching function, sign included
   }
+  finish(p, nullptr, e);  // p.control.smooth_sw: sw(S) of the configured function (sign included), or the implicit values
   const ControlCommand& ctl = e.control;
   std::copy(ctl.u.begin(), ctl.u.end(), s.held.begin());
   std::copy(p.control.q.begin(), p.control.q.end(), s.held.begin() + 4);
