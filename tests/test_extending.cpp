@@ -302,6 +302,35 @@ TEST_F(Extended, ReachingLawRunsThroughTheRuntimeKernel) {
       EXPECT_DOUBLE_EQ(q.gain(i, j), 2.0 + quadratic.controller.kbar[j] * q.surface(i, j) * q.surface(i, j));
 }
 
+// The implicit discretisation (docs/model.md §15.5) reads a law's gains only: the run-time
+// copy of nominal gives the built-in law's implicit run bit for bit. A run-time law with
+// integral states has no known inclusion and is refused.
+TEST_F(Extended, ReachingLawTakesTheImplicitDiscretisation) {
+  Scenario compiled = load({"scenario.t_final=5", "controller.switching=sign", "controller.sample_rate=100",
+                            "controller.discretization=implicit", "integrator.name=rk45"});
+  Scenario runtime = compiled;
+  runtime.controller.reaching_law = *reaching_law_registry().find("test_nominal_at_run_time");
+  const RunResult a = simulate(compiled), b = simulate(runtime);
+  ASSERT_TRUE(a.status.ok() && b.status.ok()) << a.status.text() << "; " << b.status.text();
+  EXPECT_EQ(a.state.data, b.state.data);
+  EXPECT_EQ(a.control.data, b.control.data);
+  static const ReachingLaw twisting_copy = [] {
+    ReachingLawInfo copy = reaching_law_info_of<SuperTwistingLaw>();
+    copy.name = "test_twisting_at_run_time";
+    return reaching_law_registry().add(copy);
+  }();
+  Scenario integral = compiled;
+  integral.controller.reaching_law = twisting_copy;
+  try {
+    validate(integral);
+    ADD_FAILURE() << "a run-time law with integral states was accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("the reaching law \"test_twisting_at_run_time\" has integral states"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 // Heun's method through the registry: on x' = -x its error at t = 1 falls as h^2
 // (measured order within 0.05 of 2), and it flies the paper scenario.
 TEST_F(Extended, IntegratorHasItsOrder) {
