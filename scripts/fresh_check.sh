@@ -40,6 +40,9 @@ if ! command -v debootstrap >/dev/null 2>&1; then
 fi
 if [ -z "$root_dir" ]; then root_dir="$(mktemp -d /var/tmp/quadsim-fresh.XXXXXX)"; fi
 mkdir -p "$root_dir"
+# The folder is the root's "/": mode 755 as on a real machine (mktemp makes it 700, and then
+# no user but root can reach /bin/sh inside: munge's set-up, run as user munge, fails).
+chmod 755 "$root_dir"
 root_dir="$(cd "$root_dir" && pwd)"
 log="$root_dir/fresh_check.log"
 : > "$log"
