@@ -128,7 +128,13 @@ ReferenceRun reference_for(const Scenario& base, ReachingLaw law, const Treatmen
     ref.name = "sign_event";
     ref.mode = SwitchingMode::kEvent;
   }
-  const IntegratorSetting tight{"", t.sample_rate > 0.0 ? "rk45" : "cvode_bdf", kReferenceRtol, kReferenceAtol, kNaN};
+  IntegratorSetting tight{"", t.sample_rate > 0.0 ? "rk45" : "cvode_bdf", kReferenceRtol, kReferenceAtol, kNaN};
+  // Super-twisting in event mode: its second-order sets are entered where the twisting falls
+  // below what the integrator resolves (docs/event_mode.md §10). At rtol 1e-12 cvode_bdf
+  // exhausts its step budget at t = 1.7 s, and at rtol 1e-10 rk45 departs from the sampled
+  // schemes' tau -> 0 limit by 8e-3 m after t = 7.7 s; rk45 at rtol 1e-8 stays within
+  // 6.6e-4 m of it (the sampled implicit scheme at 1e5 Hz).
+  if (law == ReachingLaw::kSuperTwisting && ref.mode == SwitchingMode::kEvent) tight = {"", "rk45", 1e-8, 1e-12, kNaN};
   Scenario sc = cell_scenario(base, law, ref, tight);
   // Between samples the plant is so smooth that rk45 takes one step per period at any
   // tolerance: four steps at least make the reference's step sequence its own.
@@ -215,6 +221,18 @@ Zoom zoom(const RunResult& run, Window w) {
   return z;
 }
 
+Scenario event_reference_scenario(const Scenario& base) {
+  const Treatment t{"sign_event", Switching::kSign, SwitchingMode::kEvent, kNaN, 0.0};
+  return reference_for(base, ReachingLaw::kSuperTwisting, t).scenario;
+}
+
+double position_distance(const RunResult& a, const RunResult& b) {
+  double d = 0.0;
+  for (std::size_t i = 0; i < a.t.size() && i < b.t.size(); ++i)
+    for (const std::size_t c : {6, 8, 10}) d = std::max(d, std::abs(a.state(i, c) - b.state(i, c)));
+  return d;
+}
+
 std::vector<double> accuracy_periods() { return {1e-2, 3e-3, 1e-3, 3e-4, 1e-4}; }
 std::vector<double> quick_accuracy_periods() { return {1e-2, 3e-3, 1e-3}; }
 
@@ -256,6 +274,11 @@ AccuracyOrders fit_accuracy_orders(ReachingLaw law, const std::vector<AccuracyPo
   o.s_psi = fit_order(tau, spsi);
   o.s_dot_z = fit_order(tau, sdz);
   o.s_dot_psi = fit_order(tau, sdpsi);
+  if (law == ReachingLaw::kSuperTwisting) {
+    std::vector<double> distance;
+    for (const AccuracyPoint& p : points) distance.push_back(p.distance_to_event);
+    o.distance_to_event = fit_order(tau, distance);
+  }
   // Levant (1993): r-sliding under sampling with period tau keeps S^(i) within O(tau^(r - i)).
   const bool second_order = law == ReachingLaw::kSuperTwisting;
   o.theory_s = second_order ? 2.0 : 1.0;

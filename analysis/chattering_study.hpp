@@ -122,7 +122,18 @@ Scenario accuracy_scenario(const Scenario& base, ReachingLaw law, double tau,
 struct AccuracyPoint {
   double tau = kNaN;
   double s_z = kNaN, s_psi = kNaN, s_dot_z = kNaN, s_dot_psi = kNaN;  // max |S|, max |S_dot|
+  // super_twisting: max over the whole run of |p - p_event| (m), p the position and
+  // p_event that of the event-mode run (event_reference_scenario); NaN for the others.
+  double distance_to_event = kNaN;
 };
+
+// The event-mode run of super-twisting the sampled schemes are measured against as tau -> 0
+// (docs/event_mode.md §10): rk45 at rtol 1e-8, atol 1e-12, the reference of the grid's
+// super_twisting/sign_event cells.
+Scenario event_reference_scenario(const Scenario& base);
+// max_i max_c |a.state(i, c) - b.state(i, c)| over the position columns x, y, z, on the
+// output samples both runs have.
+double position_distance(const RunResult& a, const RunResult& b);
 AccuracyPoint accuracy_point(double tau, const Scenario& scenario, const RunResult& run);
 
 // Fitted slopes against tau, with Levant's: sign 1 (S), 0 (S_dot); super-twisting 2, 1.
@@ -131,6 +142,7 @@ struct AccuracyOrders {
   Discretization discretization = Discretization::kExplicit;
   std::vector<AccuracyPoint> points;
   OrderFit s_z, s_psi, s_dot_z, s_dot_psi;
+  OrderFit distance_to_event;  // super_twisting only
   double theory_s = kNaN, theory_s_dot = kNaN;
 };
 // The theory columns are Levant's orders of the law, for either discretisation: the

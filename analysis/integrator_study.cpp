@@ -60,7 +60,11 @@ std::string setting_label(const Setting& s) {
   return "rtol " + scientific(s.rtol);
 }
 
-long event_count(const Summary& s) { return s.events_by_kind[0] + s.events_by_kind[1] + s.events_by_kind[2]; }
+long event_count(const Summary& s) {
+  long n = 0;
+  for (const long k : s.events_by_kind) n += k;
+  return n;
+}
 
 Summary summarize(const Setting& setting, const Scenario& scenario, const RunResult& run,
                   const RunResult* reference, const Summary* reference_summary) {

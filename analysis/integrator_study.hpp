@@ -63,7 +63,7 @@ struct Summary {
   std::array<double, 4> tv_grid{}, tv_steps{};
   std::array<double, 6> zc_grid{}, zc_steps{};
   std::array<double, 4> hf_share{};
-  std::array<long, 3> events_by_kind{};  // cross, enter sliding, leave sliding
+  std::array<long, 5> events_by_kind{};  // cross, enter / leave sliding, enter / leave second-order sliding
   IntegratorStats stats;
 
   bool ok() const { return status.ok(); }

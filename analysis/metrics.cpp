@@ -301,10 +301,10 @@ std::array<double, 6> sliding_time_fractions(const RunResult& run, Window window
   for (const SwitchEvent& e : run.events) {
     const int j = e.surface;
     if (j < 0 || j >= 6) continue;
-    if (e.kind == EventKind::kEnterSliding && !sliding[j]) {
+    if (starts_sliding(e.kind) && !sliding[j]) {  // first- or second-order sliding
       sliding[j] = true;
       since[j] = e.t;
-    } else if (e.kind == EventKind::kLeaveSliding && sliding[j]) {
+    } else if (stops_sliding(e.kind) && sliding[j]) {
       sliding[j] = false;
       fraction[j] += overlap(since[j], e.t);
     }

@@ -320,8 +320,9 @@ BENCHMARK(BM_ClosedLoopDifferenceQuotientJacobian)->Arg(0)->Arg(2)->ArgName("act
 
 // Event mode (ideal sign, docs/event_mode.md) against the boundary layer tanh with eps = 1e-3, on
 // the paper scenario at each integrator's default options.
-void BM_PaperSwitching(benchmark::State& state, std::string integrator, bool event_mode) {
-  Scenario sc = paper_scenario(ReachingLaw::kNominal);
+void BM_PaperSwitching(benchmark::State& state, std::string integrator, bool event_mode,
+                       ReachingLaw law = ReachingLaw::kNominal) {
+  Scenario sc = paper_scenario(law);
   sc.integrator = integrator;
   if (event_mode) {
     sc.controller.switching = Switching::kSign;
@@ -339,6 +340,25 @@ BENCHMARK_CAPTURE(BM_PaperSwitching, event_rk45, std::string("rk45"), true)->Uni
 BENCHMARK_CAPTURE(BM_PaperSwitching, tanh1e-3_rk45, std::string("rk45"), false)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_PaperSwitching, event_rk4, std::string("rk4"), true)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_PaperSwitching, tanh1e-3_rk4, std::string("rk4"), false)->Unit(benchmark::kMillisecond);
+// Super-twisting: event mode through its second-order sliding sets (docs/event_mode.md §10)
+// against its boundary layer eps = 1e-3.
+BENCHMARK_CAPTURE(BM_PaperSwitching, st_event_cvode_bdf, std::string("cvode_bdf"), true, ReachingLaw::kSuperTwisting)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PaperSwitching, st_tanh1e-3_cvode_bdf, std::string("cvode_bdf"), false, ReachingLaw::kSuperTwisting)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PaperSwitching, st_event_cvode_adams, std::string("cvode_adams"), true, ReachingLaw::kSuperTwisting)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PaperSwitching, st_tanh1e-3_cvode_adams, std::string("cvode_adams"), false,
+                  ReachingLaw::kSuperTwisting)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PaperSwitching, st_event_rk45, std::string("rk45"), true, ReachingLaw::kSuperTwisting)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PaperSwitching, st_tanh1e-3_rk45, std::string("rk45"), false, ReachingLaw::kSuperTwisting)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PaperSwitching, st_event_rk4, std::string("rk4"), true, ReachingLaw::kSuperTwisting)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PaperSwitching, st_tanh1e-3_rk4, std::string("rk4"), false, ReachingLaw::kSuperTwisting)
+    ->Unit(benchmark::kMillisecond);
 
 // The paper scenario under a sampled controller (docs/model.md §15): the loop resets the
 // integrator's session at every sample (docs/model.md §8.4). The targets of the

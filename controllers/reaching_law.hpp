@@ -51,7 +51,7 @@ struct ReachingLawInfo {
   std::string doc;
   LawState state = LawState::kNone;
   // Whether S_j = 0 carries a first-order sliding mode (false for super-twisting, whose
-  // switching term vanishes there: event mode stops with ZENO, docs/event_mode.md §6).
+  // switching term vanishes there: event mode holds its second-order sets, docs/event_mode.md §10).
   bool first_order_sliding = true;
   void (*prepare)(const LawContext&, const ControllerInputs&, ControllerPreparation&) = nullptr;
   void (*rates)(const LawContext&, const std::array<double, kChannelCount>& sw,

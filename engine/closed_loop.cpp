@@ -386,14 +386,37 @@ class ClosedLoopPoint final : public SwitchedSystem::Point {
 
 }  // namespace
 
+void SwitchedClosedLoop::rhs_on_set(double t, std::span<const double> x, std::span<const double> sw,
+                                    const std::vector<bool>& on_set, std::span<double> dxdt) const {
+  thread_local ClosedLoop::Prepared p;
+  loop_.prepare(t, x, p);
+  for (int j = 0; j < kChannelCount; ++j)
+    if (static_cast<std::size_t>(j) < on_set.size() && on_set[j]) p.control.q[j] = 0.0;
+  SwitchValues values;
+  std::copy_n(sw.begin(), kChannelCount, values.begin());
+  loop_.rhs_prepared(p, x, values, dxdt);
+}
+
+std::size_t SwitchedClosedLoop::integral_state(std::size_t surface) const {
+  const int v = loop_.layout().v_offset;
+  return v < 0 ? dimension() : static_cast<std::size_t>(v) + surface;
+}
+
+double SwitchedClosedLoop::integral_gain(std::size_t surface) const {
+  return loop_.layout().v_offset < 0 ? 0.0 : loop_.controller().super_twisting_gains(static_cast<int>(surface)).k2;
+}
+
 std::unique_ptr<SwitchedSystem::Point> SwitchedClosedLoop::point(double t, std::span<const double> x) const {
   return std::make_unique<ClosedLoopPoint>(*this, loop_, t, x);
 }
 
 Diagnostics ClosedLoop::diagnostics(double t, std::span<const double> x, const SwitchValues* sw,
-                                    Rates rates) const {
+                                    Rates rates, const std::vector<bool>* on_set) const {
   Prepared p;
   prepare(t, x, p);
+  if (on_set != nullptr)
+    for (int j = 0; j < kChannelCount; ++j)
+      if (static_cast<std::size_t>(j) < on_set->size() && (*on_set)[j]) p.control.q[j] = 0.0;
   Evaluation e;
   finish(p, sw, e);
   const ControlCommand& ctl = e.control;

@@ -95,8 +95,10 @@ class ClosedLoop final : public OdeSystem {
   // compiled from (docs/performance.md §10), which gives the same doubles (tested).
   void rhs_reading_configuration(double t, std::span<const double> x, std::span<double> dxdt,
                                  const SwitchValues* sw) const;
+  // on_set: channels on their second-order sliding sets in event mode, whose switching
+  // term is taken on S_j = 0 (SwitchedClosedLoop::rhs_on_set; docs/event_mode.md §10).
   Diagnostics diagnostics(double t, std::span<const double> x, const SwitchValues* sw = nullptr,
-                          Rates rates = Rates::kWith) const;
+                          Rates rates = Rates::kWith, const std::vector<bool>* on_set = nullptr) const;
 
   // S_j (order phi, theta, psi, x, y, z), and their time derivatives along dxdt.
   // Every S_j is affine in the state: S = v - p_d_dot - c (p_d - p).
@@ -244,6 +246,12 @@ class SwitchedClosedLoop final : public SwitchedSystem {
     loop_.surface_rates(t, x, dxdt, S_dot);
   }
   std::unique_ptr<Point> point(double t, std::span<const double> x) const override;
+  // super_twisting's form (docs/event_mode.md §10): on a channel's second-order sliding set
+  // its gain k1 |S_j|^(1/2) is that of S_j = 0, 0; v_j is state 16 + j, k_j its k2.
+  void rhs_on_set(double t, std::span<const double> x, std::span<const double> sw, const std::vector<bool>& on_set,
+                  std::span<double> dxdt) const override;
+  std::size_t integral_state(std::size_t surface) const override;
+  double integral_gain(std::size_t surface) const override;
   // super_twisting has no first-order sliding mode (docs/model.md §4.6): its law says so.
   bool first_order_sliding(std::size_t) const override {
     return reaching_law_info(loop_.scenario().controller.reaching_law).first_order_sliding;

@@ -40,11 +40,13 @@ class Recorder {
     }
   }
 
-  void record(double t, std::span<const double> x, const SwitchValues* sw) {
-    record_with(t, x, [&] { return loop_.diagnostics(t, x, sw, Rates::kWithout); });  // the grid has no S_dot
+  // on_set: event mode's channels on their second-order sliding sets.
+  void record(double t, std::span<const double> x, const SwitchValues* sw, const std::vector<bool>* on_set = nullptr) {
+    record_with(t, x, [&] { return loop_.diagnostics(t, x, sw, Rates::kWithout, on_set); });  // the grid has no S_dot
   }
-  void record_step(double t, std::span<const double> x, const SwitchValues* sw) {
-    record_step_with(t, [&] { return loop_.diagnostics(t, x, sw); });
+  void record_step(double t, std::span<const double> x, const SwitchValues* sw,
+                   const std::vector<bool>* on_set = nullptr) {
+    record_step_with(t, [&] { return loop_.diagnostics(t, x, sw, Rates::kWith, on_set); });
   }
 
   // The same with the diagnostics computed by `diagnose` (the sampled controller's come
@@ -362,23 +364,21 @@ RunResult integrate_scenario(const Scenario& scenario, const ClosedLoop& loop, R
 
   if (scenario.controller.switching_mode == SwitchingMode::kEvent) {
     const SwitchedClosedLoop switched(loop);
-    SwitchingHooks hooks(switched, scenario.switching, integrator_info(scenario.integrator).uses_jacobian);
+    SwitchingHooks hooks(switched, with_integrator_tolerances(scenario.switching, scenario.integrator_options),
+                         integrator_info(scenario.integrator).uses_jacobian);
+    // The samples of a segment come before the event that ends it: the mode in effect is
+    // the segment's.
     observers.output = [&](double t, std::span<const double> x) {
       const SwitchValues values = to_values(hooks.switch_values(t, x));
-      recorder.record(t, x, &values);
+      recorder.record(t, x, &values, &hooks.mode().second_order);
     };
     if (options.record_steps)
       observers.step = [&](double t, std::span<const double> x) {
         const SwitchValues values = to_values(hooks.switch_values(t, x));
-        recorder.record_step(t, x, &values);
+        recorder.record_step(t, x, &values, &hooks.mode().second_order);
       };
-    LoopResult res =
+    const LoopResult res =
         run_loop(*integrator, hooks.system(), stops, 0.0, x0, scenario.t_final, grid, hooks, observers, jumps);
-    if (const ReachingLawInfo& law = reaching_law_info(scenario.controller.reaching_law);
-        res.status.code == RunStatus::Code::kZeno && !law.first_order_sliding)
-      res.status.message += " (" + law.name +
-                            ": S_j = 0 is a second-order sliding set; simulate it with switching_mode = \"smooth\" "
-                            "or a sampled controller, controller.sample_rate > 0)";
     return recorder.finish(hooks.events(), res.status, res.stats);
   }
 

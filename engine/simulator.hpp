@@ -41,12 +41,13 @@ class LoopHooks {
   // At a time where the system's right-hand side jumps (a disturbance's step, a
   // breakpoint given to run_loop), before the integrator restarts there: the hook may
   // re-decide its mode (event mode checks every sliding channel). A status ends the run.
-  virtual std::optional<RunStatus> on_jump(double /*t*/, std::span<const double> /*x*/) { return std::nullopt; }
+  virtual std::optional<RunStatus> on_jump(double /*t*/, std::vector<double>& /*x*/) { return std::nullopt; }
 
   // A root function of the system itself (not a stop function) crossed zero at (t, x),
-  // roots_found[k] != 0 for those that did. The hook changes the system's mode and the
-  // integrator restarts at (t, x); or a status ends the run there.
-  virtual std::optional<RunStatus> on_root(double t, std::span<const double> /*x*/,
+  // roots_found[k] != 0 for those that did. The hook changes the system's mode (and may
+  // move x within the integrator's tolerance: event mode's projection onto a second-order
+  // sliding set) and the integrator restarts at (t, x); or a status ends the run there.
+  virtual std::optional<RunStatus> on_root(double t, std::vector<double>& /*x*/,
                                            std::span<const int> /*roots_found*/) {
     return RunStatus{RunStatus::Code::kSolverFailure, t, "a root function of the system fell, and no hook handles it"};
   }

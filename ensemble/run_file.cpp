@@ -155,9 +155,12 @@ std::string run_summary(const std::string& name, const Scenario& scenario, const
                        a.control_total_variation_per_s[2], a.control_total_variation_per_s[3]);
   }
   if (!run.events.empty() && !run.t.empty()) {
-    std::array<int, 3> kinds{};
+    std::array<int, kEventKindNames.size()> kinds{};
     for (const auto& e : run.events) ++kinds[static_cast<int>(e.kind)];
-    out += fmt::format("  events: {} crossings, {} sliding entries, {} sliding exits\n", kinds[0], kinds[1], kinds[2]);
+    out += fmt::format("  events: {} crossings, {} sliding entries, {} sliding exits", kinds[0], kinds[1], kinds[2]);
+    if (kinds[3] + kinds[4] > 0)  // super-twisting (docs/event_mode.md §10)
+      out += fmt::format(", {} second-order entries, {} second-order exits", kinds[3], kinds[4]);
+    out += "\n";
     auto percent = [](const std::array<double, 6>& f) {
       return fmt::format("phi {:.1f}%  theta {:.1f}%  psi {:.1f}%  x {:.1f}%  y {:.1f}%  z {:.1f}%", 100 * f[0],
                          100 * f[1], 100 * f[2], 100 * f[3], 100 * f[4], 100 * f[5]);

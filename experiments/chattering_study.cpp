@@ -213,12 +213,18 @@ int accuracy_orders(const config::LoadedConfig& base, bool quick, unsigned threa
                "tau = {}), t = 0 .. {:g} s\n",
                jobs.size(), fmt::join(periods, ", "), base.scenario.t_final);
   std::vector<AccuracyPoint> points(jobs.size());
+  // Super-twisting's sampled schemes against its event-mode run as tau -> 0 (docs/event_mode.md §10).
+  const RunResult event_run = simulate(event_reference_scenario(base.scenario));
+  if (!event_run.status.ok())
+    throw std::runtime_error("the event-mode reference of super_twisting ended early: " + event_run.status.text());
   Progress progress(jobs.size(), "tau", quiet);
   parallel_for(jobs.size(), threads, [&](std::size_t i) {
     const Series& sr = jobs[i].series;
     const Scenario sc = accuracy_scenario(base.scenario, sr.law, jobs[i].tau, sr.discretization);
     const RunResult run = simulate(sc, {.record_steps = true});
     points[i] = accuracy_point(jobs[i].tau, sc, run);
+    if (sr.law == ReachingLaw::kSuperTwisting && run.status.ok())
+      points[i].distance_to_event = position_distance(run, event_run);
     progress.done(fmt::format("{:g} s {}", jobs[i].tau, accuracy_label(sr.law, sr.discretization)), run);
   });
 
@@ -245,12 +251,16 @@ int accuracy_orders(const config::LoadedConfig& base, bool quick, unsigned threa
     const auto row = [&](const char* what, const OrderFit& f, double theory, double AccuracyPoint::*m) {
       std::string values;
       for (const AccuracyPoint& p : pts) values += fmt::format(" {:.3e} |", p.*m);
-      if (!quiet) fmt::print("| {} | {} | {:.3f} | {:g} |{}\n", label, what, f.order, theory, values);
+      if (!quiet)
+        fmt::print("| {} | {} | {:.3f} | {} |{}\n", label, what, f.order,
+                   std::isnan(theory) ? std::string("-") : fmt::format("{:g}", theory), values);
     };
     row("max abs S_z", o.s_z, o.theory_s, &AccuracyPoint::s_z);
     row("max abs S_psi", o.s_psi, o.theory_s, &AccuracyPoint::s_psi);
     row("max abs S_z_dot", o.s_dot_z, o.theory_s_dot, &AccuracyPoint::s_dot_z);
     row("max abs S_psi_dot", o.s_dot_psi, o.theory_s_dot, &AccuracyPoint::s_dot_psi);
+    const bool st = series[l].law == ReachingLaw::kSuperTwisting;
+    if (st) row("max abs (p - p_event)", o.distance_to_event, kNaN, &AccuracyPoint::distance_to_event);
     Columns cols;
     const auto column = [&](const char* name, double AccuracyPoint::*m) {
       std::vector<double> v;
@@ -262,8 +272,12 @@ int accuracy_orders(const config::LoadedConfig& base, bool quick, unsigned threa
     column("S_psi", &AccuracyPoint::s_psi);
     column("S_z_dot", &AccuracyPoint::s_dot_z);
     column("S_psi_dot", &AccuracyPoint::s_dot_psi);
-    file.write_columns("/accuracy_orders/" + label, cols,
-                       {{"order_S_z", o.s_z.order},
+    if (st) column("distance_to_event", &AccuracyPoint::distance_to_event);
+    Attributes extra;
+    if (st)
+      extra = {{"order_distance_to_event", o.distance_to_event.order},
+               {"event_reference", std::string("rk45 rtol 1e-8 atol 1e-12")}};
+    Attributes attributes = {{"order_S_z", o.s_z.order},
                         {"order_S_psi", o.s_psi.order},
                         {"order_S_z_dot", o.s_dot_z.order},
                         {"order_S_psi_dot", o.s_dot_psi.order},
@@ -274,7 +288,9 @@ int accuracy_orders(const config::LoadedConfig& base, bool quick, unsigned threa
                         {"window", std::vector<double>{w.t_a, w.t_b}},
                         {"integrator", std::string("rk45 rtol 1e-10 atol 1e-12")},
                         {"reaching_law", law_name(series[l].law)},
-                        {"discretization", std::string(kDiscretizationNames[static_cast<int>(series[l].discretization)])}});
+                        {"discretization", std::string(kDiscretizationNames[static_cast<int>(series[l].discretization)])}};
+    attributes.insert(attributes.end(), extra.begin(), extra.end());
+    file.write_columns("/accuracy_orders/" + label, cols, attributes);
   }
   if (!quiet)
     fmt::print(

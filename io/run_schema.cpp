@@ -126,7 +126,9 @@ const Table& time_columns() {
 }
 
 const Table& event_columns() {
-  static const Table table = layout_of({"time", "channel", "kind"}, {"s", "", ""});
+  // projection: an entry into second-order sliding's projection onto S = S_dot = 0, in
+  // units of the integrator's tolerance; 0 for the other kinds (docs/event_mode.md §10).
+  static const Table table = layout_of({"time", "channel", "kind", "projection"}, {"s", "", "", ""});
   return table;
 }
 
@@ -219,11 +221,12 @@ void RunStreamWriter::append(const RunResult& chunk) {
   }
   if (write_events_ && !chunk.events.empty()) {
     std::vector<double> rows;
-    rows.reserve(3 * chunk.events.size());
+    rows.reserve(4 * chunk.events.size());
     for (const SwitchEvent& e : chunk.events) {
       rows.push_back(e.t);
       rows.push_back(static_cast<double>(e.surface));
       rows.push_back(static_cast<double>(static_cast<int>(e.kind)));
+      rows.push_back(e.projection);
     }
     file_.append(group_ + "/events", rows);
     std::vector<long> index(chunk.events.size());
@@ -281,12 +284,14 @@ RunResult read_run(const std::filesystem::path& path, const std::string& run_nam
   run.reference = read_table(file, group + "/reference");
   if (file.exists(group + "/events")) {
     const std::vector<std::size_t> dims = file.shape(group + "/events");
-    if (dims.size() != 2 || dims[1] != 3)
-      throw ResultsFileError(fmt::format("dataset {}/events is not M x 3", where));
+    // M x 4; files written before the projection column have M x 3.
+    if (dims.size() != 2 || (dims[1] != 3 && dims[1] != 4))
+      throw ResultsFileError(fmt::format("dataset {}/events is not M x 4 (or M x 3)", where));
     const std::vector<double> rows = file.doubles(group + "/events", 2);
+    const std::size_t w = dims[1];
     for (std::size_t i = 0; i < dims[0]; ++i)
-      run.events.push_back({rows[3 * i], static_cast<int>(rows[3 * i + 1]),
-                            static_cast<EventKind>(static_cast<int>(rows[3 * i + 2]))});
+      run.events.push_back({rows[w * i], static_cast<int>(rows[w * i + 1]),
+                            static_cast<EventKind>(static_cast<int>(rows[w * i + 2])), w == 4 ? rows[w * i + 3] : 0.0});
   }
   if (file.exists(group + "/steps")) {
     run.step_t = file.doubles(group + "/steps/t", 1);

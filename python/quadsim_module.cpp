@@ -418,7 +418,7 @@ struct RunData {
   std::string config_source;
   std::string name;  // the group it was loaded from; empty for a run simulated here
   RunResult result;
-  std::vector<double> events;  // M x 3: time, channel, kind (docs/results_format.md §3)
+  std::vector<double> events;  // M x 4: time, channel, kind, projection (docs/results_format.md §3)
   Attributes attributes;       // the run attributes the binaries write (metrics.* among them)
 };
 using RunPtr = std::shared_ptr<const RunData>;
@@ -433,6 +433,7 @@ RunPtr finish(std::shared_ptr<RunData> d) {
     d->events.push_back(e.t);
     d->events.push_back(static_cast<double>(e.surface));
     d->events.push_back(static_cast<double>(static_cast<int>(e.kind)));
+    d->events.push_back(e.projection);
   }
   d->attributes = ensemble::run_attributes(d->scenario, d->result);
   return d;
@@ -460,7 +461,7 @@ py::array times_view(const RunPtr& run, const std::vector<double>& t) {
 }
 
 py::array events_view(const RunPtr& run) {
-  return view(run, run->events, {static_cast<py::ssize_t>(run->events.size() / 3), 3});
+  return view(run, run->events, {static_cast<py::ssize_t>(run->events.size() / 4), 4});
 }
 
 py::object steps_of(const RunPtr& run) {
@@ -1369,9 +1370,9 @@ Run run_from_state(const py::tuple& s) {
   const auto tables = s[3].cast<py::list>();
   for (std::size_t i = 0; i < std::size(kTables); ++i) r.*(kTables[i].table) = table_from_state(tables[i].cast<py::tuple>());
   const auto events = s[4].cast<std::vector<double>>();
-  for (std::size_t i = 0; i + 2 < events.size(); i += 3)
+  for (std::size_t i = 0; i + 3 < events.size(); i += 4)
     r.events.push_back({events[i], static_cast<int>(events[i + 1]),
-                        static_cast<EventKind>(static_cast<int>(events[i + 2]))});
+                        static_cast<EventKind>(static_cast<int>(events[i + 2])), events[i + 3]});
   r.step_t = s[5].cast<std::vector<double>>();
   r.step_control = table_from_state(s[6].cast<py::tuple>());
   r.step_surface = table_from_state(s[7].cast<py::tuple>());
@@ -1506,7 +1507,7 @@ A failed set leaves the configuration unchanged.)doc")
 
 Arrays are read-only numpy views of the engine's buffers (no copies): t (N), state
 (N x 12), aux_state (N x n_aux), control (N x 4), surface (N x 6), gain (N x 6),
-reference (N x 6), events (M x 3: time, channel, kind; empty outside event mode).
+reference (N x 6), events (M x 4: time, channel, kind, projection; empty outside event mode).
 A failed run keeps its samples up to the failure; status says why.)doc")
       .def_property_readonly("t", [](const Run& r) { return times_view(r.data, r.data->result.t); }, "output times (s)")
       .def_property_readonly("state", [](const Run& r) { return table_view(r.data, r.data->result.state); },
@@ -1522,7 +1523,8 @@ A failed run keeps its samples up to the failure; status says why.)doc")
       .def_property_readonly("reference", [](const Run& r) { return table_view(r.data, r.data->result.reference); },
                              "phi_d, theta_d, psi_d, x_d, y_d, z_d, N x 6")
       .def_property_readonly("events", [](const Run& r) { return events_view(r.data); },
-                             "M x 3: time (s), channel (0..5 = quadsim.CHANNELS), kind (quadsim.EVENT_KINDS)")
+                             "M x 4: time (s), channel (0..5 = quadsim.CHANNELS), kind (quadsim.EVENT_KINDS), projection (an entry into "
+                             "second-order sliding's, in units of the integrator's tolerance)")
       .def_property_readonly("steps", [](const Run& r) { return steps_of(r.data); },
                              "None, or {'t', 'control', 'surface'} at every accepted step (record_steps=True)")
       .def_property_readonly("columns", [](const Run& r) { return dataset_names(r.data, 0); },

@@ -58,7 +58,9 @@ UNITS = {
 # The columns the figures pick by name (the others are drawn by position).
 REQUIRED = {"state": ("x", "y", "z"), "reference": ("x_d", "y_d", "z_d")}
 CHANNELS = ("phi", "theta", "psi", "x", "y", "z")  # docs/results_format.md §3
-KINDS = ("cross", "enter_sliding", "leave_sliding")
+KINDS = ("cross", "enter_sliding", "leave_sliding", "enter_second_order", "leave_second_order")
+ENTERS = (KINDS.index("enter_sliding"), KINDS.index("enter_second_order"))
+LEAVES = (KINDS.index("leave_sliding"), KINDS.index("leave_second_order"))
 ZOOM_LENGTH = 1.0  # s, the default zoom window's length
 MAX_MARKERS = 1500  # accepted steps per panel up to which each gets a marker
 
@@ -84,7 +86,7 @@ class Run:
     def __init__(self, name):
         self.name = name
         self.columns, self.units = {}, {}
-        self.events = None  # (M, 3) for an event-mode run
+        self.events = None  # (M, 4) for an event-mode run: time, channel, kind, projection
         self.steps = None   # {"t", "control", "surface"} when accepted steps were recorded
         self.info = {}      # reaching_law, switching, switching_mode, integrator, status
         self.window = None  # metrics window [t_a, t_b] (s)
@@ -132,7 +134,8 @@ def run_from_group(group, name, where):
             if units:
                 run.units[key] = units
     if "events" in group:
-        run.events = np.asarray(group["events"][()], dtype=float).reshape(-1, 3)
+        events = np.asarray(group["events"][()], dtype=float)  # M x 4 (M x 3 before the projection)
+        run.events = events.reshape(-1, events.shape[-1] if events.ndim == 2 else 4)
     if "steps" in group and isinstance(group["steps"], h5py.Group):
         s = group["steps"]
         if all(k in s for k in ("t", "control", "surface")):
@@ -207,7 +210,8 @@ def run_from_object(obj, name=None):
         run.info["status"] = "ok" if status.ok else f"{status.name}: {status.message}"
     events = getattr(obj, "events", None)
     if events is not None:
-        events = np.asarray(events, dtype=float).reshape(-1, 3)
+        events = np.asarray(events, dtype=float)
+        events = events.reshape(-1, events.shape[-1] if events.ndim == 2 else 4)
         # A quadsim.Run has an (empty) events array in every mode: drawn for event mode.
         if len(events) or run.info.get("switching_mode") == "event":
             run.events = events
@@ -383,12 +387,13 @@ def figure_surfaces(run):
 
 
 def sliding_intervals(times, kinds, t_end):
-    """[(start, length)] from each enter_sliding to the next leave_sliding (or t_end)."""
+    """[(start, length)] from each entry into sliding (first or second order) to the next
+    exit (or t_end)."""
     spans, start = [], None
     for tk, kk in zip(times, kinds):
-        if kk == KINDS.index("enter_sliding"):
+        if kk in ENTERS:
             start = tk if start is None else start
-        elif kk == KINDS.index("leave_sliding") and start is not None:
+        elif kk in LEAVES and start is not None:
             spans.append((start, tk - start))
             start = None
     if start is not None:
@@ -401,7 +406,8 @@ def figure_events(run):
     t_end = float(run.t[-1])
     time, chan, kind = ev[:, 0], ev[:, 1].astype(int), ev[:, 2].astype(int)
     style = {"cross": ("x", "tab:blue", 0.0), "enter_sliding": ("^", "tab:green", 0.2),
-             "leave_sliding": ("v", "tab:red", -0.2)}
+             "leave_sliding": ("v", "tab:red", -0.2), "enter_second_order": ("^", "tab:purple", 0.3),
+             "leave_second_order": ("v", "tab:orange", -0.3)}
     fig = Figure(figsize=(12, 5))
     ax = fig.subplots()
     for c in range(len(CHANNELS)):
@@ -412,6 +418,8 @@ def figure_events(run):
     for k, kname in enumerate(KINDS):
         marker, color, dy = style[kname]
         sel = kind == k
+        if k > 2 and not sel.any():
+            continue  # second-order sliding: super-twisting only
         ax.scatter(time[sel], chan[sel] + dy, marker=marker, color=color, s=22, lw=1,
                    label=f"{kname.replace('_', ' ')} ({int(sel.sum())})")
     ax.scatter([], [], marker="s", color="0.85", label="sliding on S_j = 0")
@@ -422,7 +430,8 @@ def figure_events(run):
     ax.set_title(f"Switching events ({len(time)}), sliding shaded\n{run.title()}")
     ax.grid(True, axis="x", alpha=0.4)
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=4)
-    return fig, "switching events per channel (cross / enter sliding / leave sliding), sliding intervals shaded"
+    return fig, ("switching events per channel (cross / enter and leave sliding, first or second order), "
+                 "sliding intervals shaded")
 
 
 def figures(run, zoom=None):

@@ -30,7 +30,7 @@ TEST_F(BinariesTest, PaperReproductionWritesEveryLawAndTheEventRun) {
                                                                          "nominal_sign_event"}));
   EXPECT_EQ(read_string_attribute(out, "/runs/adaptive_integral", "controller.reaching_law"), "adaptive_integral");
   EXPECT_EQ(read_string_attribute(out, "/runs/nominal_sign_event", "controller.switching_mode"), "event");
-  EXPECT_EQ(read_dataset_shape(out, "/runs/nominal_sign_event/events")[1], 3u);
+  EXPECT_EQ(read_dataset_shape(out, "/runs/nominal_sign_event/events")[1], 4u);
   EXPECT_EQ(read_dataset_shape(out, "/runs/adaptive_integral/aux_state"), (std::vector<std::size_t>{201, 10}));
   EXPECT_NE(o.text.find("adaptive_offset"), std::string::npos) << "metrics table";
   EXPECT_EQ(read_string_attribute(out, "/", "program"), "paper_reproduction");

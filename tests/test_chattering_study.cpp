@@ -57,8 +57,10 @@ TEST_F(ChatteringStudyTest, QuickGridStructureAndNumbers) {
   EXPECT_EQ(codes[sign], 1) << "MAX_STEPS";
   EXPECT_EQ(steps[sign], 20000);
   EXPECT_TRUE(std::isnan(error[sign]));
-  // Super-twisting in event mode reaches its second-order sliding set at once: ZENO.
-  EXPECT_EQ(codes[row_of(cells, "super_twisting/sign_event/rk45")], 6);
+  // Super-twisting in event mode, carried through its second-order sliding sets
+  // (docs/event_mode.md §10): ok, with the TV U1 of the sampled implicit scheme within 1.5x.
+  const std::size_t st_event = row_of(cells, "super_twisting/sign_event/rk45");
+  EXPECT_EQ(codes[st_event], 0);
   // The sampled controller: floor(4 s * 1 kHz) + 1 samples; the output grid sees a small
   // part of the chattering the accepted steps see; sign keeps S_z within O(T) = 4e-3
   // (docs/model.md §16.3: max abs S_z = 4.0e-3 at 1 kHz), super-twisting within O(T^2).
@@ -80,6 +82,15 @@ TEST_F(ChatteringStudyTest, QuickGridStructureAndNumbers) {
   const std::size_t implicit_twisting = row_of(cells, "super_twisting/sampled_implicit_1kHz/rk45");
   EXPECT_EQ(codes[implicit_twisting], 0);
   EXPECT_LT(amplitude[implicit_twisting * 6 + 5], amplitude[twisting * 6 + 5]);
+  // Its TV U1 within 1.5x of the continuous-time value, event mode's (0.705-0.743 against
+  // 0.741 N/s on 20 s); event mode within 1e-3 of its reference (rk45 at rtol 1e-8) and S on
+  // the sets within 1e-9.
+  RecordProperty("tv_U1_super_twisting_event", std::to_string(tv_steps[st_event * 4]));
+  RecordProperty("tv_U1_super_twisting_implicit_1kHz", std::to_string(tv_steps[implicit_twisting * 4]));
+  EXPECT_LT(tv_steps[implicit_twisting * 4], 1.5 * tv_steps[st_event * 4]);
+  EXPECT_GT(tv_steps[implicit_twisting * 4], tv_steps[st_event * 4] / 1.5);
+  EXPECT_LT(error[st_event], 1e-3);
+  EXPECT_LT(amplitude[st_event * 6 + 5], 1e-9);
   // A smooth law with rk45 at rtol 1e-6 against its cvode_bdf reference at 1e-12: the
   // accuracy of docs/model.md §11 (~1e-5 at rtol 1e-6).
   const std::size_t smooth = row_of(cells, "nominal/tanh_1e-2/rk45");
@@ -132,6 +143,17 @@ TEST_F(ChatteringStudyTest, AccuracyOrdersMatchLevant) {
   EXPECT_NEAR(order("super_twisting_implicit", "S_z"), 2.0, 0.25);
   EXPECT_NEAR(order("super_twisting_implicit", "S_z_dot"), 1.0, 0.25);
   EXPECT_EQ(f.string_attribute("/accuracy_orders/nominal_implicit", "discretization"), "implicit");
+  // Super-twisting's sampled schemes converge to its event-mode run (docs/event_mode.md §10):
+  // the largest position difference falls with tau (1.28e-2, 8.0e-3, 3.4e-3 m explicit).
+  for (const std::string law : {"super_twisting", "super_twisting_implicit"}) {
+    const std::vector<double> d = f.doubles("/accuracy_orders/" + law + "/distance_to_event", 1);
+    ASSERT_EQ(d.size(), 3u) << law;
+    EXPECT_GT(d[0], d[1]) << law;
+    EXPECT_GT(d[1], d[2]) << law;
+    EXPECT_LT(d[2], 5e-3) << law;
+    EXPECT_GT(order(law, "distance_to_event"), 0.4) << law;
+  }
+  EXPECT_FALSE(f.exists("/accuracy_orders/nominal/distance_to_event"));
 }
 
 TEST_F(ChatteringStudyTest, BadInputWritesNothing) {

@@ -180,7 +180,7 @@ TEST_F(CliTest, EventModeRunWritesEvents) {
   const auto shape = read_dataset_shape(out_file(), "/runs/run/events");
   ASSERT_EQ(shape.size(), 2u);
   EXPECT_GE(shape[0], 3u);  // phi, theta, psi enter sliding at t = 0
-  EXPECT_EQ(shape[1], 3u);
+  EXPECT_EQ(shape[1], 4u);  // time, channel, kind, projection
 }
 
 TEST_F(CliTest, ListKeysDocumentsEveryKey) {

@@ -180,7 +180,7 @@ TEST_F(ResultsFileTest, DatasetNamesShapesAndColumnsFollowSpec9) {
   EXPECT_EQ(read_dataset_shape(path(), g + "/surface"), (Shape{101, 6}));
   EXPECT_EQ(read_dataset_shape(path(), g + "/gain"), (Shape{101, 6}));
   EXPECT_EQ(read_dataset_shape(path(), g + "/reference"), (Shape{101, 6}));
-  EXPECT_EQ(read_dataset_shape(path(), g + "/events"), (Shape{3, 3}));
+  EXPECT_EQ(read_dataset_shape(path(), g + "/events"), (Shape{3, 4}));
   EXPECT_EQ(read_dataset_shape(path(), g + "/steps/t"), Shape{201});
   EXPECT_EQ(read_dataset_shape(path(), g + "/steps/control"), (Shape{201, 4}));
   EXPECT_EQ(read_dataset_shape(path(), g + "/steps/surface"), (Shape{201, 6}));
@@ -198,8 +198,8 @@ TEST_F(ResultsFileTest, DatasetNamesShapesAndColumnsFollowSpec9) {
   EXPECT_EQ(read_string_attribute(path(), g + "/surface", "columns"), "S_phi,S_theta,S_psi,S_x,S_y,S_z");
   EXPECT_EQ(read_string_attribute(path(), g + "/gain", "columns"), "q_phi,q_theta,q_psi,q_x,q_y,q_z");
   EXPECT_EQ(read_string_attribute(path(), g + "/reference", "columns"), "phi_d,theta_d,psi_d,x_d,y_d,z_d");
-  EXPECT_EQ(read_string_attribute(path(), g + "/events", "columns"), "time,channel,kind");
-  EXPECT_EQ(read_string_attribute(path(), g + "/events", "kind_codes"), "0=cross,1=enter_sliding,2=leave_sliding");
+  EXPECT_EQ(read_string_attribute(path(), g + "/events", "columns"), "time,channel,kind,projection");
+  EXPECT_EQ(read_string_attribute(path(), g + "/events", "kind_codes"), "0=cross,1=enter_sliding,2=leave_sliding,3=enter_second_order,4=leave_second_order");
   EXPECT_EQ(read_string_attribute(path(), g + "/events", "channel_codes"), "0=phi,1=theta,2=psi,3=x,4=y,5=z");
   EXPECT_EQ(read_string_attribute(path(), g + "/steps/control", "columns"), "U1,U2,U3,U4");
 }
@@ -226,14 +226,14 @@ TEST_F(ResultsFileTest, CoordinatesNameTheRowsTheColumnsAndTheirUnits) {
   EXPECT_EQ(file.strings(g + "/aux_state_column"), run.aux_state.columns);
   EXPECT_FALSE(file.exists(g + "/aux_state_unit"));  // no units given: none written
   EXPECT_FALSE(file.has_attribute(g + "/aux_state", "coordinates"));
-  EXPECT_EQ(file.strings(g + "/events_column"), (std::vector<std::string>{"time", "channel", "kind"}));
-  EXPECT_EQ(file.strings(g + "/events_unit"), (std::vector<std::string>{"s", "", ""}));
+  EXPECT_EQ(file.strings(g + "/events_column"), (std::vector<std::string>{"time", "channel", "kind", "projection"}));
+  EXPECT_EQ(file.strings(g + "/events_unit"), (std::vector<std::string>{"s", "", "", ""}));
   EXPECT_EQ(file.longs(g + "/event"), (std::vector<long>{0, 1, 2}));
   EXPECT_EQ(file.strings(g + "/steps/surface_column"), run.surface.columns);
   EXPECT_EQ(file.strings(g + "/steps/surface_unit"), run.surface.units);
   EXPECT_EQ(file.string_attribute(g + "/steps/surface", "coordinates"), "surface_unit");
   // The attributes readers had before are all there, with their values.
-  EXPECT_EQ(file.string_attribute(g + "/events", "units"), "s,,");
+  EXPECT_EQ(file.string_attribute(g + "/events", "units"), "s,,,");
   EXPECT_EQ(file.string_attribute(g + "/t", "units"), "s");
 }
 
@@ -294,8 +294,8 @@ TEST_F(ResultsFileTest, EventsDatasetOnlyWhenRequested) {
                                       "gain", "gain_column", "reference", "reference_column", "reference_unit",
                                       "state", "state_column", "state_unit", "surface", "surface_column",
                                       "surface_unit", "t"}));
-  EXPECT_EQ(read_dataset_shape(path(), "/runs/event_mode_without_events/events"), (std::vector<std::size_t>{0, 3}));
-  EXPECT_EQ(read_string_attribute(path(), "/runs/event_mode_without_events/events", "columns"), "time,channel,kind");
+  EXPECT_EQ(read_dataset_shape(path(), "/runs/event_mode_without_events/events"), (std::vector<std::size_t>{0, 4}));
+  EXPECT_EQ(read_string_attribute(path(), "/runs/event_mode_without_events/events", "columns"), "time,channel,kind,projection");
   EXPECT_TRUE(read_run(path(), "event_mode_without_events").events.empty());
 }
 

@@ -1,16 +1,17 @@
 // The super-twisting law (docs/model.md §4.6): on the scalar problem x' = u + d(t),
 // |d'| <= L, with a known answer (finite-time convergence within the bound of the
 // majorant-curve argument, and v -> -d), Levant's gain rule, the quadrotor's v states, and
-// event mode stopping with ZENO at the second-order sliding set instead of hanging.
+// event mode carrying the law through its second-order sliding set.
 #include <gtest/gtest.h>
 
-#include <chrono>
+#include <array>
 #include <cmath>
 
 #include "quadsim/controllers/backstepping_smc.hpp"
 #include "quadsim/engine/closed_loop.hpp"
 #include "quadsim/engine/sampled/sample_driver.hpp"
 #include "quadsim/engine/simulation.hpp"
+#include "quadsim/analysis/metrics.hpp"
 #include "quadsim/engine/switched/event_driver.hpp"
 #include "quadsim/integrators/registry.hpp"
 
@@ -58,11 +59,20 @@ class SwitchedScalarTwisting final : public SwitchedSystem {
     dx[0] = -g_.k1 * std::sqrt(std::abs(x[0])) * sw[0] + x[1] + d_(t);
     dx[1] = -g_.k2 * sw[0];
   }
+  // On the second-order set the switching term's gain is that of x = 0.
+  void rhs_on_set(double t, std::span<const double> x, std::span<const double> sw, const std::vector<bool>& on_set,
+                  std::span<double> dx) const override {
+    const double gain = on_set[0] ? 0.0 : g_.k1 * std::sqrt(std::abs(x[0]));
+    dx[0] = -gain * sw[0] + x[1] + d_(t);
+    dx[1] = -g_.k2 * sw[0];
+  }
   void surfaces(double, std::span<const double> x, std::span<double> S) const override { S[0] = x[0]; }
   void surface_rates(double, std::span<const double>, std::span<const double> dx, std::span<double> S_dot) const override {
     S_dot[0] = dx[0];
   }
   bool first_order_sliding(std::size_t) const override { return false; }
+  std::size_t integral_state(std::size_t) const override { return 1; }
+  double integral_gain(std::size_t) const override { return g_.k2; }
 
  private:
   SuperTwistingGains g_;
@@ -147,27 +157,98 @@ TEST(SuperTwistingScalar, LevantsRuleConvergesAndRejectsTheDisturbance) {
   }
 }
 
-// Event mode follows first-order sliding only: at the second-order sliding set the run
-// stops with ZENO (within the convergence bound), never hangs.
-TEST(SuperTwistingScalar, EventModeStopsWithZenoAtTheSecondOrderSet) {
+// Event mode carries the twisting through its Zeno point (docs/event_mode.md §10): the
+// crossings accumulate, the channel enters its second-order set within the majorant
+// bound after a bounded number of crossings, and is held there to the end: x (= S) stays
+// at 0 within 1e-9, and v, which stands for the value holding S_dot = 0 (-d), follows -d
+// within the integrator's tolerance on it.
+TEST(SuperTwistingScalar, EventModeCompletesSecondOrderSlidingWithinTheBound) {
   const Disturbance d;
   const SuperTwistingGains gains{8.0, 2.0};
   double q = 0.0;
   const double bound = convergence_bound(gains, d.lipschitz(), d(0.0), &q);
   const SwitchedScalarTwisting system(gains, d);
+  std::vector<double> times;
+  for (int i = 0; i <= 300; ++i) times.push_back(i * 0.01);
   for (const IntegratorInfo& info : integrator_registry()) {
     IntegratorOptions opts;
     opts.h = 1e-4;
     const auto integrator = info.make(opts);
-    const auto start = std::chrono::steady_clock::now();
-    const SwitchedRunResult r =
-        integrate_switched(system, *integrator, 0.0, std::vector<double>{0.0, 0.0}, 3.0, std::vector<double>{0.0, 3.0});
-    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    EXPECT_EQ(r.status.code, RunStatus::Code::kZeno) << info.name << ": " << r.status.text();
-    EXPECT_NE(r.status.text().find("second-order sliding set"), std::string::npos) << r.status.text();
-    EXPECT_GT(r.status.t_reached, 0.0) << info.name;
-    EXPECT_LE(r.status.t_reached, bound) << info.name;
-    EXPECT_LT(elapsed, 5.0) << info.name;
+    const SwitchedRunResult r = integrate_switched(system, *integrator, 0.0, std::vector<double>{0.0, 0.0}, 3.0, times);
+    ASSERT_TRUE(r.status.ok()) << info.name << ": " << r.status.text();
+    int crossings = 0;
+    double entry = NAN, projection = NAN;
+    for (const SwitchEvent& e : r.events) {
+      if (e.kind == EventKind::kCross && std::isnan(entry)) ++crossings;
+      if (e.kind == EventKind::kEnterSecondOrder && std::isnan(entry)) {
+        entry = e.t;
+        projection = e.projection;
+      }
+      EXPECT_NE(e.kind, EventKind::kLeaveSecondOrder) << info.name << " at " << e.t;  // |d'| = 1 < k2
+    }
+    ASSERT_FALSE(std::isnan(entry)) << info.name;
+    RecordProperty(std::string(info.name) + "_entry_s", std::to_string(entry));
+    RecordProperty(std::string(info.name) + "_crossings", std::to_string(crossings));
+    RecordProperty(std::string(info.name) + "_projection", std::to_string(projection));
+    EXPECT_GT(entry, 0.0) << info.name;
+    EXPECT_LE(entry, bound) << info.name;
+    EXPECT_LT(crossings, 100) << info.name;
+    // The entry's projection: at most the twist the integrator cannot resolve, |S_dot| <=
+    // (2 K e_S)^(1/2) with e_S = atol (S = x), K = k2, against v's tolerance rtol |v| + atol.
+    const double resolvable = std::sqrt(2.0 * gains.k2 * opts.atol);
+    EXPECT_LE(projection, resolvable / opts.atol) << info.name;
+    double worst_x = 0.0, worst_v = 0.0;
+    for (std::size_t i = 0; i < r.output.size(); ++i) {
+      const double t = r.output.t[i], x = r.output.state(i)[0], v = r.output.state(i)[1];
+      if (t <= entry) continue;
+      worst_x = std::max(worst_x, std::abs(x));
+      worst_v = std::max(worst_v, std::abs(v + d(t)) / (opts.rtol * std::abs(v) + opts.atol));
+      EXPECT_LE(std::abs(r.output_sw[i][0]), 1.0) << info.name << " at " << t;
+      // On the set sw = -v_dot / k2 = d' / k2 (v = -d).
+      EXPECT_NEAR(r.output_sw[i][0], d.a * d.w * std::cos(d.w * t) / gains.k2, 1e-3) << info.name << " at " << t;
+    }
+    RecordProperty(std::string(info.name) + "_max_x", std::to_string(worst_x));
+    RecordProperty(std::string(info.name) + "_max_v_error_in_tolerances", std::to_string(worst_v));
+    EXPECT_LE(worst_x, 1e-9) << info.name;
+    EXPECT_LE(worst_v, 10.0) << info.name;
+  }
+}
+
+// The same with Levant's gains (k1 = 1.5, k2 = 1.1 for L = 1): outside the majorant bound's
+// range, the twisting takes several turns (each shrinking |x_dot| at the crossings by a
+// constant factor, the homogeneity of the algorithm) before the set is entered.
+TEST(SuperTwistingScalar, EventModeWithLevantsGainsTwistsGeometricallyIntoTheSet) {
+  const Disturbance d;
+  const SuperTwistingGains gains = levant_gains(d.lipschitz());
+  const SwitchedScalarTwisting system(gains, d);
+  std::vector<double> times;
+  for (int i = 0; i <= 1000; ++i) times.push_back(i * 0.01);
+  for (const IntegratorInfo& info : integrator_registry()) {
+    IntegratorOptions opts;
+    opts.h = 1e-4;
+    const auto integrator = info.make(opts);
+    const SwitchedRunResult r = integrate_switched(system, *integrator, 0.0, std::vector<double>{0.0, 0.0}, 10.0, times);
+    ASSERT_TRUE(r.status.ok()) << info.name << ": " << r.status.text();
+    std::vector<double> crossings;
+    double entry = NAN;
+    for (const SwitchEvent& e : r.events) {
+      if (e.kind == EventKind::kCross && std::isnan(entry)) crossings.push_back(e.t);
+      if (e.kind == EventKind::kEnterSecondOrder && std::isnan(entry)) entry = e.t;
+    }
+    ASSERT_FALSE(std::isnan(entry)) << info.name;
+    ASSERT_GE(crossings.size(), 4u) << info.name;
+    // The half-turns shrink: each interval between crossings shorter than the one before.
+    int shrinking = 0;
+    for (std::size_t k = 2; k < crossings.size(); ++k)
+      shrinking += crossings[k] - crossings[k - 1] < crossings[k - 1] - crossings[k - 2];
+    RecordProperty(std::string(info.name) + "_entry_s", std::to_string(entry));
+    RecordProperty(std::string(info.name) + "_crossings", std::to_string(crossings.size()));
+    EXPECT_GE(shrinking, static_cast<int>(crossings.size()) - 3) << info.name;
+    EXPECT_LT(crossings.size(), 100u) << info.name;
+    double worst_x = 0.0;
+    for (std::size_t i = 0; i < r.output.size(); ++i)
+      if (r.output.t[i] > entry) worst_x = std::max(worst_x, std::abs(r.output.state(i)[0]));
+    EXPECT_LE(worst_x, 1e-9) << info.name;
   }
 }
 
@@ -211,20 +292,62 @@ TEST(SuperTwistingQuadrotor, GainsTakeLevantsRuleWhereNotGiven) {
   EXPECT_DOUBLE_EQ(paper.controller().super_twisting_gains(channel::kPsi).k2, 2.2);
 }
 
-// The paper scenario starts on the psi surface with S_psi_dot = 0: event mode meets the
-// second-order sliding set at once and stops with ZENO, quickly, for every integrator.
-TEST(SuperTwistingQuadrotor, EventModeEndsQuicklyWithZeno) {
+// The paper scenario in event mode (docs/event_mode.md §10): psi starts on its second-order
+// set (S_psi = S_psi_dot = 0 at t = 0), theta, phi and z reach theirs within 1.1 s; every
+// integrator runs the 20 s with status ok, holds |S| <= 1e-9 on those sets over [10, 20] s,
+// and the trajectories agree.
+TEST(SuperTwistingQuadrotor, EventModeCarriesSecondOrderSlidingWithEveryIntegrator) {
+  std::vector<RunResult> runs;
   for (const IntegratorInfo& info : integrator_registry()) {
     Scenario sc = paper_scenario(ReachingLaw::kSuperTwisting);
     sc.controller.switching = Switching::kSign;
     sc.controller.switching_mode = SwitchingMode::kEvent;
     sc.integrator = std::string(info.name);
-    const auto start = std::chrono::steady_clock::now();
-    const RunResult run = simulate(sc);
-    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    EXPECT_EQ(run.status.code, RunStatus::Code::kZeno) << info.name << ": " << run.status.text();
-    EXPECT_NE(run.status.text().find("super_twisting"), std::string::npos) << run.status.text();
-    EXPECT_LT(elapsed, 5.0) << info.name;
+    RunResult run = simulate(sc);
+    ASSERT_TRUE(run.status.ok()) << info.name << ": " << run.status.text();
+    std::array<double, 6> entered{NAN, NAN, NAN, NAN, NAN, NAN};
+    for (const SwitchEvent& e : run.events)
+      if (e.kind == EventKind::kEnterSecondOrder && std::isnan(entered[e.surface])) entered[e.surface] = e.t;
+    EXPECT_EQ(entered[channel::kPsi], 0.0) << info.name;
+    for (const int ch : {channel::kPhi, channel::kTheta, channel::kZ}) EXPECT_LT(entered[ch], 1.1) << info.name << " " << ch;
+    for (const int ch : {channel::kX, channel::kY}) EXPECT_TRUE(std::isnan(entered[ch])) << info.name;  // no authority
+    const std::array<double, 6> sliding = sliding_time_fractions(run, Window{10.0, 20.0});
+    double worst = 0.0;
+    for (std::size_t i = 0; i < run.t.size(); ++i)
+      if (run.t[i] >= 10.0)
+        for (const int ch : {channel::kPhi, channel::kTheta, channel::kPsi, channel::kZ})
+          if (sliding[ch] == 1.0) worst = std::max(worst, std::abs(run.surface(i, static_cast<std::size_t>(ch))));
+    RecordProperty(std::string(info.name) + "_max_S_on_set", std::to_string(worst));
+    EXPECT_LE(worst, 1e-9) << info.name;
+    EXPECT_EQ(sliding[channel::kPsi], 1.0) << info.name;
+    EXPECT_EQ(sliding[channel::kZ], 1.0) << info.name;
+    runs.push_back(std::move(run));
+  }
+  // Agreement of the positions. Between the integrators at their defaults over the whole
+  // run (measured at most 5.9e-4 m); with a tight reference (rk45, rtol 1e-10, atol 1e-12)
+  // on [0, 7] s (measured at most 4.0e-4 m). Later the x and y limit cycles drift in phase
+  // with the decisions at phi's exits (docs/event_mode.md §8), to 8e-3 m at t = 19.2 s.
+  Scenario tight = paper_scenario(ReachingLaw::kSuperTwisting);
+  tight.controller.switching = Switching::kSign;
+  tight.controller.switching_mode = SwitchingMode::kEvent;
+  tight.integrator = "rk45";
+  tight.integrator_options.rtol = 1e-10;
+  tight.integrator_options.atol = 1e-12;
+  const RunResult reference = simulate(tight);
+  ASSERT_TRUE(reference.status.ok()) << reference.status.text();
+  const auto distance = [](const RunResult& a, const RunResult& b, double t_end) {
+    double d = 0.0;
+    for (std::size_t i = 0; i < a.t.size() && a.t[i] <= t_end; ++i)
+      for (const std::size_t c : {6, 8, 10}) d = std::max(d, std::abs(a.state(i, c) - b.state(i, c)));
+    return d;
+  };
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    ASSERT_EQ(runs[k].t.size(), runs[0].t.size());
+    const double between = distance(runs[k], runs[0], 20.0), early = distance(runs[k], reference, 7.0);
+    RecordProperty("position_difference_to_first_" + std::to_string(k), std::to_string(between));
+    RecordProperty("position_difference_to_tight_0_7s_" + std::to_string(k), std::to_string(early));
+    EXPECT_LT(between, 1e-3) << k;
+    EXPECT_LT(early, 1e-3) << k;
   }
 }
 

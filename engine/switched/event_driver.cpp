@@ -20,26 +20,20 @@ SwitchingHooks::SwitchingHooks(const SwitchedSystem& system, const SwitchingOpti
       rules_(system, options),
       moded_(system, SwitchMode{}, options, difference_jacobian) {}
 
-RunStatus SwitchingHooks::second_order_status(double t) const {
-  return {RunStatus::Code::kZeno, t,
-          fmt::format("ZENO: surface {} reached a second-order sliding set (S = 0, the field pointing into it from "
-                      "both sides) at t = {:.9g} s: its crossings accumulate there, and event mode follows "
-                      "first-order sliding only",
-                      *rules_.second_order_set, t)};
+SwitchingOptions with_integrator_tolerances(SwitchingOptions options, const IntegratorOptions& integrator) {
+  options.rtol = integrator.rtol;
+  options.atol = integrator.atol_vector.empty() ? std::vector<double>{integrator.atol} : integrator.atol_vector;
+  return options;
 }
 
 std::optional<RunStatus> SwitchingHooks::on_start(double t0, std::vector<double>& x) {
   mode_ = rules_.initial_mode(t0, x, events_);
   moded_.set_mode(mode_);
   last_restart_t_ = t0;
-  if (rules_.second_order_set) {
-    stopped_at_start_ = true;
-    return second_order_status(t0);
-  }
   return std::nullopt;
 }
 
-std::optional<RunStatus> SwitchingHooks::on_root(double t, std::span<const double> x, std::span<const int> roots_found) {
+std::optional<RunStatus> SwitchingHooks::on_root(double t, std::vector<double>& x, std::span<const int> roots_found) {
   // An event: update the mode at the located point; the loop restarts there.
   const std::size_t n_surf = system_.surface_count();
   const double t_prev = last_restart_t_;
@@ -48,20 +42,24 @@ std::optional<RunStatus> SwitchingHooks::on_root(double t, std::span<const doubl
   std::vector<double> S(n_surf);
   system_.surfaces(t, x, S);
   const SwitchMode before_mode = mode_;
+  bool projected = false;
   for (std::size_t j = 0; j < n_surf; ++j) {
     if (roots_found[j] == 0) continue;
-    if (!mode_.sliding[j])
-      rules_.decide(t, x, mode_, j, events_, S[j]);
-    else  // its exit function fell through zero: |sigma_eq| reached 1 + exit tolerance
+    if (mode_.sliding[j])  // its exit function fell through zero: |sigma_eq| reached 1 + exit tolerance
       rules_.leave(t, x, mode_, j, events_);
+    else if (!system_.first_order_sliding(j) && rules_.enter_second_order(t, x, mode_, j, events_))
+      projected = true;  // on its second-order set, x projected onto it (docs/event_mode.md §10)
+    else
+      rules_.decide(t, x, mode_, j, events_, S[j]);
   }
-  if (rules_.second_order_set) return second_order_status(t);
+  if (projected) system_.surfaces(t, x, S);
   // Exits, and any sliding channel pushed past +-1 by the event of another.
   rules_.check_sliding(t, x, mode_, events_);
-  // Re-arm every switching channel that stopped the integrator or changed mode.
+  // Re-arm every switching channel that stopped the integrator or changed mode; all of
+  // them where x was projected (their S moved, by less than the integrator's tolerance).
   for (std::size_t j = 0; j < n_surf; ++j) {
     const bool changed = mode_.sigma[j] != before_mode.sigma[j] || mode_.sliding[j] != before_mode.sliding[j];
-    if (!mode_.sliding[j] && (changed || roots_found[j] != 0)) rules_.arm(mode_, j, S[j]);
+    if (!mode_.sliding[j] && (changed || projected || roots_found[j] != 0)) rules_.arm(mode_, j, S[j]);
   }
 
   for (std::size_t e = before; e < events_.size(); ++e) recent_events_.push_back(t);
@@ -80,13 +78,13 @@ std::optional<RunStatus> SwitchingHooks::on_root(double t, std::span<const doubl
   return std::nullopt;
 }
 
-std::optional<RunStatus> SwitchingHooks::on_jump(double t, std::span<const double> x) {
+std::optional<RunStatus> SwitchingHooks::on_jump(double t, std::vector<double>& x) {
   // The right-hand side jumped: a sliding channel's equivalent value may now lie beyond
   // +-1 (it leaves), and every switching channel restarts on its side.
   const std::size_t n_surf = system_.surface_count();
   std::vector<double> S(n_surf);
-  system_.surfaces(t, x, S);
   rules_.check_sliding(t, x, mode_, events_);
+  system_.surfaces(t, x, S);
   for (std::size_t j = 0; j < n_surf; ++j)
     if (!mode_.sliding[j]) rules_.arm(mode_, j, S[j]);
   last_restart_t_ = t;
@@ -102,7 +100,6 @@ void SwitchingHooks::finish(IntegratorStats& stats) const {
 }
 
 std::vector<double> SwitchingHooks::switch_values(double t, std::span<const double> x) const {
-  if (stopped_at_start_) return mode_.fixed_switch_values();
   return moded_.switch_values(t, x);
 }
 
@@ -113,7 +110,8 @@ SwitchedRunResult integrate_switched(const SwitchedSystem& system, const Integra
   SwitchedRunResult out;
   out.output.dim = out.steps.dim = system.dimension();
   // Methods that use a Jacobian get the moded system's own (ModedSystem).
-  SwitchingHooks hooks(system, options, integrator_info(integrator.name()).uses_jacobian);
+  SwitchingHooks hooks(system, with_integrator_tolerances(options, integrator.options()),
+                       integrator_info(integrator.name()).uses_jacobian);
   // Samples and steps to the caller's observers, or into `out`, with the switch values
   // in effect there.
   const auto deliver = [&](double time, std::span<const double> state, bool step) {

@@ -32,14 +32,12 @@ class SwitchingHooks final : public LoopHooks {
   std::vector<double> switch_values(double t, std::span<const double> x) const;
 
   std::optional<RunStatus> on_start(double t0, std::vector<double>& x) override;
-  std::optional<RunStatus> on_root(double t, std::span<const double> x, std::span<const int> roots_found) override;
-  std::optional<RunStatus> on_jump(double t, std::span<const double> x) override;
+  std::optional<RunStatus> on_root(double t, std::vector<double>& x, std::span<const int> roots_found) override;
+  std::optional<RunStatus> on_jump(double t, std::vector<double>& x) override;
   std::string context() const override;
   void finish(IntegratorStats& stats) const override;
 
  private:
-  RunStatus second_order_status(double t) const;
-
   const SwitchedSystem& system_;
   SwitchingOptions options_;
   FilippovRules rules_;
@@ -49,8 +47,11 @@ class SwitchingHooks final : public LoopHooks {
   std::deque<double> recent_events_;  // s, the events of the last second
   int stalls_ = 0;                    // consecutive events without progress in time
   double last_restart_t_ = 0.0;       // s
-  bool stopped_at_start_ = false;     // a second-order sliding set at t0
 };
+
+// `options` with the integrator's tolerances, which bound the projection at an entry into
+// second-order sliding (docs/event_mode.md §10).
+SwitchingOptions with_integrator_tolerances(SwitchingOptions options, const IntegratorOptions& integrator);
 
 // Where integrate_switched delivers output samples and accepted steps, with the switch
 // values in effect there, instead of SwitchedRunResult::output / steps.

@@ -11,6 +11,9 @@
 #include <vector>
 #include <cstdint>
 
+#include "quadsim/engine/switched/second_order.hpp"
+#include "quadsim/engine/switched/warm_steps.hpp"
+
 namespace quadsim {
 
 namespace {
@@ -32,122 +35,6 @@ void rates_at(SwitchedSystem::Point& point, std::span<const double> sw, std::vec
 }  // namespace
 
 namespace {
-
-// max |r_k| over k < n; NaN if some r_k is NaN (the iteration then stops, and the test
-// fails).
-inline double max_abs(const double* r, int n) {
-  double m = 0.0;
-  for (int k = 0; k < n; ++k) {
-    const double a = std::abs(r[k]);
-    if (!(a <= m)) m = a;  // NaN stays
-  }
-  return m;
-}
-
-// Scratch vectors of the warm-started steps: on the stack for a constant channel count.
-template <class Size>
-struct WarmScratch {
-  explicit WarmScratch(int) {}
-  std::array<double, Size::value> r, rk, step, Hy, sH;
-};
-template <>
-struct WarmScratch<int> {
-  explicit WarmScratch(int n) : r(n), rk(n), step(n), Hy(n), sH(n) {}
-  std::vector<double> r, rk, step, Hy, sH;
-};
-
-// The warm-started solve of docs/event_mode.md §3: the predictor, then quasi-Newton steps
-// with the carried inverse Jacobian and Broyden's update. `size` is the channel count,
-// an int or a std::integral_constant (the loops over the channels then unroll).
-// residual(r) evaluates r at the current sw. Returns true, with the history of `warm`
-// advanced, where it met the target; false leaves sw at its last iterate.
-template <class Size, class Residual>
-bool warm_steps(Size size, double t, const std::vector<int>& idx, std::vector<double>& sw, double tol,
-                EquivalentValueWarmStart& warm, Residual&& residual) {
-  const int n = size;
-  WarmScratch<Size> s(n);
-  // Predictor: the solutions at the last three distinct times, extrapolated to t by
-  // the parabola through them (the line through the last two while there are only two,
-  // or where the three are spaced too unevenly), when
-  // t lies within twice the last distance between them (the next stages of a step,
-  // the next step); the last solution otherwise. It removes the change of the values
-  // between solves to second order, which cuts the first residual by two to three
-  // orders of magnitude.
-  const double t0 = warm.t, ahead = t - t0;
-  const int m = warm.earlier_count;
-  const bool extrapolate = m > 0 && ahead != 0.0 && std::abs(ahead) <= 2.0 * (t0 - warm.earlier_t[0]);
-  double w0 = 1.0, w1 = 0.0, w2 = 0.0;  // Lagrange weights of values, earlier_values[0], [1]
-  // The parabola only where its weights stay moderate (|w| < 20): the earlier distance
-  // at least a quarter of the last.
-  const bool parabola = m == 2 && warm.earlier_t[0] - warm.earlier_t[1] >= 0.25 * (t0 - warm.earlier_t[0]);
-  if (extrapolate && !parabola) {
-    w1 = -ahead / (t0 - warm.earlier_t[0]);
-    w0 = 1.0 - w1;
-  } else if (extrapolate) {
-    const double t1 = warm.earlier_t[0], t2 = warm.earlier_t[1];
-    w0 = (t - t1) * (t - t2) / ((t0 - t1) * (t0 - t2));
-    w1 = (t - t0) * (t - t2) / ((t1 - t0) * (t1 - t2));
-    w2 = (t - t0) * (t - t1) / ((t2 - t0) * (t2 - t1));
-  }
-  for (int k = 0; k < n; ++k) {
-    double v = w0 * warm.values[k];
-    if (w1 != 0.0) v += w1 * warm.earlier_values[0][k];
-    if (w2 != 0.0) v += w2 * warm.earlier_values[1][k];
-    sw[idx[k]] = v;
-  }
-  double* H = warm.inverse.data();  // row-major n x n
-  const double target = tol * warm.scale;
-  double* r = s.r.data();
-  residual(r);
-  double norm = max_abs(r, n);
-  for (int iter = 0; iter < 8 && norm > target; ++iter) {
-    for (int i = 0; i < n; ++i) {
-      double v = 0.0;
-      for (int k = 0; k < n; ++k) v += H[i * n + k] * r[k];
-      s.step[i] = -v;
-    }
-    for (int k = 0; k < n; ++k) sw[idx[k]] += s.step[k];
-    for (int k = 0; k < n; ++k) s.rk[k] = r[k];
-    residual(r);
-    const double now = max_abs(r, n);
-    // y = r - rk; Hy = H y; sH = s^T H; H += (s - Hy) sH / (s . Hy)
-    double denominator = 0.0;
-    for (int i = 0; i < n; ++i) {
-      double hy = 0.0, sh = 0.0;
-      for (int k = 0; k < n; ++k) {
-        hy += H[i * n + k] * (r[k] - s.rk[k]);
-        sh += s.step[k] * H[k * n + i];
-      }
-      s.Hy[i] = hy;
-      s.sH[i] = sh;
-    }
-    for (int i = 0; i < n; ++i) denominator += s.step[i] * s.Hy[i];
-    if (std::abs(denominator) > 1e-300) {
-      const double inverse = 1.0 / denominator;
-      for (int i = 0; i < n; ++i) {
-        const double u = (s.step[i] - s.Hy[i]) * inverse;
-        for (int k = 0; k < n; ++k) H[i * n + k] += u * s.sH[k];
-      }
-    }
-    const bool gained = now <= 0.5 * norm;
-    norm = now;
-    if (!gained) break;
-  }
-  if (!(norm <= target)) return false;
-  if (t > warm.t) {  // a later time: the last solution becomes an earlier one
-    std::swap(warm.earlier_values[0], warm.earlier_values[1]);
-    warm.earlier_t[1] = warm.earlier_t[0];
-    warm.earlier_values[0].swap(warm.values);
-    warm.earlier_t[0] = warm.t;
-    warm.earlier_count = std::min(warm.earlier_count + 1, 2);
-    warm.values.resize(n);
-  } else if (t < warm.t) {  // back in time (a rejected step): the history no longer applies
-    warm.earlier_count = 0;
-  }
-  warm.t = t;
-  for (int k = 0; k < n; ++k) warm.values[k] = sw[idx[k]];
-  return true;
-}
 
 // The solve for n = idx.size() sliding channels, with vectors and matrices of type Vec
 // and Mat (fixed-capacity ones for the usual few channels: no allocation).
@@ -213,7 +100,7 @@ bool solve_sliding(const SwitchedSystem& sys, double t, std::span<const double> 
     // The steps for the usual channel counts with n a constant: the loops over the
     // channels unrolled, the same operations in the same order (docs/event_mode.md §9).
     const auto steps = [&](auto size) {
-      return warm_steps(size, t, idx, sw, tol, *warm, residual_into);
+      return detail::warm_steps(size, t, idx, sw, tol, *warm, residual_into);
     };
     bool converged;
     switch (n) {
@@ -333,15 +220,16 @@ bool solve_equivalent_values(const SwitchedSystem& sys, double t, std::span<cons
 
 double FilippovRules::rate_with(double t, std::span<const double> x, const SwitchMode& mode, std::size_t j,
                                 double value) {
-  std::vector<bool> others = mode.sliding;
-  others[j] = false;
+  SwitchMode others = mode;
+  others.sliding[j] = false;
+  if (j < others.second_order.size()) others.second_order[j] = false;
   std::vector<double> sw = mode.fixed_switch_values();
   sw[j] = value;
   std::vector<double> dx(sys_.dimension()), rates(sys_.surface_count());
-  if (std::find(others.begin(), others.end(), true) != others.end()) {
+  if (others.any_sliding()) {
     // The solve's last evaluation is f at the returned sw (docs/event_mode.md §3): the
     // same f, bit for bit, as evaluating it again.
-    solve_equivalent_values(sys_, t, x, others, sw, opt_.sliding_rate_tol, evals, dx);
+    solve_mode_values(sys_, t, x, others, sw, opt_, evals, dx);
     sys_.surface_rates(t, x, dx, rates);
   } else {
     rates_at(sys_, t, x, sw, dx, rates);
@@ -350,16 +238,71 @@ double FilippovRules::rate_with(double t, std::span<const double> x, const Switc
   return rates[j];
 }
 
+double FilippovRules::second_order_value(double t, std::span<const double> x, const SwitchMode& mode, std::size_t j,
+                                         double& authority, bool& converged) {
+  std::vector<double> sw = mode.fixed_switch_values(), gains;
+  converged = solve_mode_values(sys_, t, x, mode, sw, opt_, evals, {}, nullptr, &gains);
+  authority = gains[j];
+  return sw[j];
+}
+
+bool FilippovRules::enter_second_order(double t, std::vector<double>& x, SwitchMode& mode, std::size_t j,
+                                       std::vector<SwitchEvent>& events) {
+  SwitchMode trial = mode;
+  trial.second_order.resize(trial.sliding.size(), false);
+  trial.sliding[j] = trial.second_order[j] = true;
+  // Nearer the set than the integrator follows the twisting (docs/event_mode.md §10)?
+  if (!second_order_approach(sys_, t, x, trial, j, opt_, evals).reached()) return false;
+  std::vector<double> projected = x;
+  const double size = project_onto_second_order_set(sys_, t, projected, trial, j, opt_, evals);
+  if (!std::isfinite(size)) return false;
+  double authority = 0.0;
+  bool converged = false;
+  const double value = second_order_value(t, projected, trial, j, authority, converged);
+  // The integral must move S_dot_j at once (x and y of the quadrotor: through the attitude
+  // loop only, so no) and the switch value that holds the set must lie within its range.
+  if (!converged || !(std::abs(authority) > opt_.min_switch_authority) || !(sys_.integral_gain(j) > 0.0) ||
+      !(std::abs(value) < 1.0))
+    return false;
+  for (std::size_t k = 0; k < trial.sliding.size(); ++k) {  // those already on their sets stay within theirs
+    if (k == j || !trial.on_second_order_set(k)) continue;
+    double a = 0.0;
+    bool ok = false;
+    if (!(std::abs(second_order_value(t, projected, trial, k, a, ok)) < 1.0 + opt_.exit_tolerance)) return false;
+  }
+  x = projected;
+  mode = trial;
+  events.push_back({t, static_cast<int>(j), EventKind::kEnterSecondOrder, size});
+  return true;
+}
+
+void FilippovRules::leave_second_order(double t, std::span<const double> x, SwitchMode& mode, std::size_t j,
+                                       std::vector<SwitchEvent>& events) {
+  std::vector<double> sw = mode.fixed_switch_values(), gains;
+  solve_mode_values(sys_, t, x, mode, sw, opt_, evals, {}, nullptr, &gains);
+  const double value = sw[j];
+  mode.sliding[j] = false;
+  mode.second_order[j] = false;
+  // The control takes the integral v_j again in place of u_j, which v_j has followed within
+  // the accuracy of u_j_dot (docs/event_mode.md §10). Setting v_j to u_j here instead, a jump
+  // of that size at every exit, measured worse: at rtol 1e-8 the exits and entries near
+  // |sw_j| = 1 multiplied (4657 events against 142) and the run departed from the sampled
+  // schemes' tau -> 0 limit by 7.7e-3 m instead of 3.8e-5 m.
+  // With sw_j held at the bound beyond which its value went, v_j changes slower than u_j
+  // would: S_dot_j = dS_dot/du (v_j - u_j) takes the sign of value * dS_dot/du.
+  mode.sigma[j] = value * gains[j] > 0.0 ? +1 : -1;
+  events.push_back({t, static_cast<int>(j), EventKind::kLeaveSecondOrder});
+}
+
 void FilippovRules::decide(double t, std::span<const double> x, SwitchMode& mode, std::size_t j,
                            std::vector<SwitchEvent>& events, double S_now) {
   const double up = rate_with(t, x, mode, j, +1.0);
   const double down = rate_with(t, x, mode, j, -1.0);
   const bool authority = std::abs(up - down) > opt_.min_switch_authority * (1.0 + std::abs(up) + std::abs(down));
-  if (authority && up < 0.0 && down > 0.0) {
-    if (!sys_.first_order_sliding(j)) {  // S = S_dot = 0: no first-order sliding mode to follow
-      if (!second_order_set) second_order_set = j;
-      return;
-    }
+  // A surface without first-order sliding mode (docs/event_mode.md §10) that the field points
+  // into from both sides has not come nearer its second-order set than the integration
+  // resolves (enter_second_order, tried first, said so): it crosses, to the side S is on.
+  if (authority && up < 0.0 && down > 0.0 && sys_.first_order_sliding(j)) {
     mode.sliding[j] = true;
     events.push_back({t, static_cast<int>(j), EventKind::kEnterSliding});
     return;
@@ -386,6 +329,10 @@ void FilippovRules::leave(double t, SwitchMode& mode, std::size_t j, double up, 
 
 void FilippovRules::leave(double t, std::span<const double> x, SwitchMode& mode, std::size_t j,
                           std::vector<SwitchEvent>& events) {
+  if (mode.on_second_order_set(j)) {
+    leave_second_order(t, x, mode, j, events);
+    return;
+  }
   const double up = rate_with(t, x, mode, j, +1.0), down = rate_with(t, x, mode, j, -1.0);
   leave(t, mode, j, up, down, events);
 }
@@ -407,7 +354,14 @@ void FilippovRules::check_sliding(double t, std::span<const double> x, SwitchMod
     bool changed = false;
     for (std::size_t j = 0; j < mode.sliding.size() && !changed; ++j) {
       double up = 0.0, down = 0.0;
-      if (mode.sliding[j] && !keeps_sliding(t, x, mode, j, up, down)) {
+      if (mode.on_second_order_set(j)) {
+        double authority = 0.0;
+        bool converged = false;
+        if (!(std::abs(second_order_value(t, x, mode, j, authority, converged)) < 1.0 + opt_.exit_tolerance)) {
+          leave_second_order(t, x, mode, j, events);
+          changed = true;
+        }
+      } else if (mode.sliding[j] && !keeps_sliding(t, x, mode, j, up, down)) {
         leave(t, mode, j, up, down, events);
         changed = true;  // judge the others again without it
       }
@@ -420,9 +374,10 @@ void FilippovRules::arm(SwitchMode& mode, std::size_t j, double S_now) const {
   mode.offset[j] = std::max(0.0, -mode.sigma[j] * S_now) + opt_.restart_offset;
 }
 
-SwitchMode FilippovRules::initial_mode(double t0, std::span<const double> x0, std::vector<SwitchEvent>& events) {
+SwitchMode FilippovRules::initial_mode(double t0, std::vector<double>& x0, std::vector<SwitchEvent>& events) {
   const std::size_t n_surf = sys_.surface_count();
-  SwitchMode mode{std::vector<int>(n_surf, 0), std::vector<bool>(n_surf, false), std::vector<double>(n_surf, 0.0)};
+  SwitchMode mode{std::vector<int>(n_surf, 0), std::vector<bool>(n_surf, false), std::vector<double>(n_surf, 0.0),
+                  std::vector<bool>(n_surf, false)};
   std::vector<double> S(n_surf);
   sys_.surfaces(t0, x0, S);
   for (std::size_t j = 0; j < n_surf; ++j) mode.sigma[j] = S[j] >= 0.0 ? +1 : -1;
@@ -436,8 +391,13 @@ SwitchMode FilippovRules::initial_mode(double t0, std::span<const double> x0, st
       settled.sliding[j] = false;
       decide(t0, x0, settled, j, second, S[j]);
     }
+  // Channels without first-order sliding that start on their second-order set (S = S_dot =
+  // 0 within the integrator's tolerance) are held there from t0 (docs/event_mode.md §10).
+  for (std::size_t j = 0; j < n_surf; ++j)
+    if (S[j] == 0.0 && !sys_.first_order_sliding(j)) enter_second_order(t0, x0, settled, j, events);
   for (std::size_t j = 0; j < n_surf; ++j) {
-    if (S[j] == 0.0 && settled.sliding[j]) events.push_back({t0, static_cast<int>(j), EventKind::kEnterSliding});
+    if (S[j] == 0.0 && settled.sliding[j] && !settled.on_second_order_set(j))
+      events.push_back({t0, static_cast<int>(j), EventKind::kEnterSliding});
     if (!settled.sliding[j]) arm(settled, j, S[j]);
   }
   return settled;

@@ -59,7 +59,8 @@ class FilippovRules {
   // Channel j leaves sliding, to the side its equivalent value points to (up, down:
   // S_dot at sw_j = +1 and -1).
   void leave(double t, SwitchMode& mode, std::size_t j, double up, double down, std::vector<SwitchEvent>& events);
-  // The same, computing up and down at (t, x).
+  // The same, computing up and down at (t, x); a channel on its second-order set leaves it
+  // (leave_second_order).
   void leave(double t, std::span<const double> x, SwitchMode& mode, std::size_t j, std::vector<SwitchEvent>& events);
 
   // A sliding channel stays while its equivalent value lies within +-(1 + exit
@@ -70,18 +71,31 @@ class FilippovRules {
   // After an event: every sliding channel pushed past +-(1 + tol) by it leaves.
   void check_sliding(double t, std::span<const double> x, SwitchMode& mode, std::vector<SwitchEvent>& events);
 
+  // Channel j, a surface without first-order sliding that has just reached S_j = 0, enters
+  // its second-order set S = S_dot = 0 (docs/event_mode.md §10) where the projection of x onto
+  // it is within the integrator's tolerance and the switch value that holds it lies within
+  // (-1, 1): x is projected, the mode changed and the event appended, and true returned.
+  bool enter_second_order(double t, std::vector<double>& x, SwitchMode& mode, std::size_t j,
+                          std::vector<SwitchEvent>& events);
+  // Channel j leaves its second-order set, to the side its switch value, held at the bound,
+  // pushes S.
+  void leave_second_order(double t, std::span<const double> x, SwitchMode& mode, std::size_t j,
+                          std::vector<SwitchEvent>& events);
+  // The switch value that holds channel j on its second-order set in `mode`, from a full
+  // solve at (t, x), with its authority dS_ddot_j/dsw_j.
+  double second_order_value(double t, std::span<const double> x, const SwitchMode& mode, std::size_t j,
+                            double& authority, bool& converged);
+
   // Channel j (switching) restarts at S_now: its root function starts at
   // restart_offset above zero.
   void arm(SwitchMode& mode, std::size_t j, double S_now) const;
 
   // The mode at t0: sigma_j = sign(S_j); channels exactly on their surface are decided
-  // as at an event (twice, so that each decision sees the others' final modes).
-  SwitchMode initial_mode(double t0, std::span<const double> x0, std::vector<SwitchEvent>& events);
+  // as at an event (twice, so that each decision sees the others' final modes), then those
+  // without first-order sliding tried for their second-order sets (which may project x0).
+  SwitchMode initial_mode(double t0, std::vector<double>& x0, std::vector<SwitchEvent>& events);
 
   long evals = 0;  // RHS evaluations spent by the rules
-  // Set by decide() when a surface without first-order sliding
-  // (SwitchedSystem::first_order_sliding) met the sliding condition: the run cannot go on.
-  std::optional<std::size_t> second_order_set;
 
  private:
   const SwitchedSystem& sys_;

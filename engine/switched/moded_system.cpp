@@ -1,6 +1,7 @@
 #include "quadsim/engine/switched/moded_system.hpp"
 
 #include "quadsim/engine/switched/filippov.hpp"
+#include "quadsim/engine/switched/second_order.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -29,8 +30,7 @@ const std::vector<double>& ModedSystem::solve(double t, std::span<const double> 
   if (!(memo_valid_ && t == memo_t_ && std::equal(x.begin(), x.end(), memo_x_.begin(), memo_x_.end()))) {
     memo_sw_.assign(mode_.sigma.begin(), mode_.sigma.end());
     memo_dxdt_.resize(system_.dimension());
-    solve_equivalent_values(system_, t, x, mode_.sliding, memo_sw_, options_.sliding_rate_tol, extra_evals_,
-                            memo_dxdt_, &warm_);
+    solve_mode_values(system_, t, x, mode_, memo_sw_, options_, extra_evals_, memo_dxdt_, &warm_);
     memo_valid_ = true;
     memo_t_ = t;
     memo_x_.assign(x.begin(), x.end());
@@ -46,8 +46,7 @@ std::vector<double> ModedSystem::switch_values(double t, std::span<const double>
   // A sample lies within the last accepted step: the integration's last solves (at that
   // step's stages and end) predict its values better than the previous sample does.
   if (!warm_.channels.empty()) warm_samples_ = warm_;
-  solve_equivalent_values(system_, t, x, mode_.sliding, sw, options_.sliding_rate_tol, extra_evals_, {},
-                          &warm_samples_);
+  solve_mode_values(system_, t, x, mode_, sw, options_, extra_evals_, {}, &warm_samples_);
   return sw;
 }
 
@@ -79,7 +78,7 @@ void ModedSystem::jacobian(double t, std::span<const double> x, std::span<double
   std::vector<double> xp(x.begin(), x.end()), f0(n), f1(n), sw;
   const auto f = [&](std::span<const double> at, std::vector<double>& out) {
     sw.assign(mode_.sigma.begin(), mode_.sigma.end());
-    solve_equivalent_values(system_, t, at, mode_.sliding, sw, options_.sliding_rate_tol, extra_evals_, out);
+    solve_mode_values(system_, t, at, mode_, sw, options_, extra_evals_, out);
   };
   f(x, f0);
   const double root_eps = std::sqrt(std::numeric_limits<double>::epsilon());

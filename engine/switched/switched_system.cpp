@@ -42,6 +42,10 @@ std::unique_ptr<SwitchedSystem::Point> SwitchedSystem::point(double t, std::span
 
 bool SwitchMode::any_sliding() const { return std::find(sliding.begin(), sliding.end(), true) != sliding.end(); }
 
+bool SwitchMode::any_second_order() const {
+  return std::find(second_order.begin(), second_order.end(), true) != second_order.end();
+}
+
 std::vector<double> SwitchMode::fixed_switch_values() const { return {sigma.begin(), sigma.end()}; }
 
 }  // namespace quadsim

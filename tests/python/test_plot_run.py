@@ -93,7 +93,7 @@ def test_bad_input_is_one_line_and_exit_2(files, tmp_path, capsys):
         f.create_dataset("runs/broken/t", data=np.arange(3.0))
     (tmp_path / "blocker").write_text("")
     # A state whose columns attribute lacks x, a control of 3 columns, events that are not
-    # triples: what the figures need, missing or misshapen, named.
+    # rows of four: what the figures need, missing or misshapen, named.
     for name in ("no_x", "narrow", "events"):
         shutil.copy(files["plain"], tmp_path / f"{name}.h5")
     with h5py.File(tmp_path / "no_x.h5", "r+") as f:
@@ -106,7 +106,7 @@ def test_bad_input_is_one_line_and_exit_2(files, tmp_path, capsys):
     with h5py.File(tmp_path / "events.h5", "r+") as f:
         if "events" in f["runs/run"]:
             del f["runs/run/events"]
-        f["runs/run/events"] = np.zeros(4)
+        f["runs/run/events"] = np.zeros(5)
     cases = [
         ((tmp_path / "missing.h5", "--out", tmp_path / "o"), f"{tmp_path / 'missing.h5'}: no such file"),
         ((tmp_path / "text.h5", "--out", tmp_path / "o"), f"{tmp_path / 'text.h5'}: not an HDF5 file"),
@@ -121,7 +121,7 @@ def test_bad_input_is_one_line_and_exit_2(files, tmp_path, capsys):
          f"{tmp_path / 'narrow.h5'}: run 'run': control has shape ({n}, 3), expected ({n}, 4): a row per sample "
          "of t, a column each of U1, U2, U3, U4"),
         ((tmp_path / "events.h5", "--out", tmp_path / "o"),
-         f"{tmp_path / 'events.h5'}: run 'run' cannot be read as a run (ValueError: cannot reshape array of size 4"),
+         f"{tmp_path / 'events.h5'}: run 'run' cannot be read as a run (ValueError: cannot reshape array of size 5"),
         ((files["plain"], "--out", tmp_path / "blocker" / "o"), f"{tmp_path / 'blocker' / 'o'}: cannot make the "
                                                                   "figures folder (Not a directory)"),
     ]

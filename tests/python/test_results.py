@@ -76,8 +76,9 @@ def test_arrays_are_read_only_views_with_the_file_values(tmp_path):
         for k, v in run.metrics.items():
             assert isinstance(v, float), k
             assert np.asarray(g.attrs["metrics." + k]).tobytes() == np.asarray(v).tobytes(), k
-    assert run.events.shape[1] == 3 and len(run.events) == run.stats["events"] > 0
-    assert set(np.unique(run.events[:, 2])) <= {0.0, 1.0, 2.0}
+    assert run.events.shape[1] == 4 and len(run.events) == run.stats["events"] > 0
+    assert set(np.unique(run.events[:, 2])) <= {0.0, 1.0, 2.0}  # the nominal law: first-order sliding only
+    assert (run.events[:, 3] == 0.0).all()
     del run  # the arrays keep the run's buffers alive
     assert np.isfinite(state).all() and state.shape == (1201, 12)
 

@@ -56,8 +56,8 @@ def test_a_simulate_file_opens_with_labelled_dimensions_coordinates_and_units(ev
         events = ds["events"]
         assert events.dims == ("event", "events_column") and ds.sizes["event"] == len(g["events"]) > 0
         assert list(ds["event"].values) == list(range(ds.sizes["event"]))
-        assert list(ds["events_column"].values) == ["time", "channel", "kind"]
-        assert list(ds["events_unit"].values) == ["s", "", ""]
+        assert list(ds["events_column"].values) == ["time", "channel", "kind", "projection"]
+        assert list(ds["events_unit"].values) == ["s", "", "", ""]
         assert events.attrs["kind_codes"] == g["events"].attrs["kind_codes"]
         assert events.sel(events_column="time").values.tobytes() == g["events"][:, 0].tobytes()
         # The run attributes are the Dataset's.
@@ -106,7 +106,7 @@ def test_dataframes_carry_the_units_of_their_columns():
     state = run.dataframe("state")
     assert state.attrs["units"] == dict(zip(run.columns["state"], STATE_UNITS))
     assert run.dataframe("control").attrs["units"]["U4"] == "N m"
-    assert run.dataframe("events").attrs["units"] == {"time": "s", "channel": "", "kind": ""}
+    assert run.dataframe("events").attrs["units"] == {"time": "s", "channel": "", "kind": "", "projection": ""}
     rate = run.dataframe("steps/surface_rate")
     assert list(rate.columns) == run.columns["steps/surface_rate"] and rate.index.name == "t"
     assert rate.attrs["units"]["S_z_dot"] == "m/s^2" and len(rate) == len(run.steps["t"])
