@@ -368,14 +368,20 @@ RunResult integrate_scenario(const Scenario& scenario, const ClosedLoop& loop, R
                          integrator_info(scenario.integrator).uses_jacobian);
     // The samples of a segment come before the event that ends it: the mode in effect is
     // the segment's.
+    // On a second-order set the recorded v_j is the value u_j the control takes in its
+    // place (docs/event_mode.md §10).
     observers.output = [&](double t, std::span<const double> x) {
-      const SwitchValues values = to_values(hooks.switch_values(t, x));
-      recorder.record(t, x, &values, &hooks.mode().second_order);
+      std::vector<double> sw;
+      const std::vector<double> state = hooks.recorded_state(t, x, sw);
+      const SwitchValues values = to_values(sw);
+      recorder.record(t, state, &values, &hooks.mode().second_order);
     };
     if (options.record_steps)
       observers.step = [&](double t, std::span<const double> x) {
-        const SwitchValues values = to_values(hooks.switch_values(t, x));
-        recorder.record_step(t, x, &values, &hooks.mode().second_order);
+        std::vector<double> sw;
+        const std::vector<double> state = hooks.recorded_state(t, x, sw);
+        const SwitchValues values = to_values(sw);
+        recorder.record_step(t, state, &values, &hooks.mode().second_order);
       };
     const LoopResult res =
         run_loop(*integrator, hooks.system(), stops, 0.0, x0, scenario.t_final, grid, hooks, observers, jumps);

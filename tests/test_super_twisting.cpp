@@ -6,6 +6,8 @@
 
 #include <array>
 #include <cmath>
+#include <cstdio>
+#include <string>
 
 #include "quadsim/controllers/backstepping_smc.hpp"
 #include "quadsim/engine/closed_loop.hpp"
@@ -17,6 +19,13 @@
 
 namespace quadsim {
 namespace {
+
+// A recorded figure in scientific notation (std::to_string would print 1e-12 as 0.000000).
+std::string sci(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.3e", v);
+  return text;
+}
 
 // d(t) = d0 + a sin(w t): |d'| <= a w = L.
 struct Disturbance {
@@ -160,8 +169,8 @@ TEST(SuperTwistingScalar, LevantsRuleConvergesAndRejectsTheDisturbance) {
 // Event mode carries the twisting through its Zeno point (docs/event_mode.md §10): the
 // crossings accumulate, the channel enters its second-order set within the majorant
 // bound after a bounded number of crossings, and is held there to the end: x (= S) stays
-// at 0 within 1e-9, and v, which stands for the value holding S_dot = 0 (-d), follows -d
-// within the integrator's tolerance on it.
+// at 0 within 1e-9, the recorded v (there the value u that holds S_dot = 0) is -d within
+// 1e-9, so x_dot = v + d too.
 TEST(SuperTwistingScalar, EventModeCompletesSecondOrderSlidingWithinTheBound) {
   const Disturbance d;
   const SuperTwistingGains gains{8.0, 2.0};
@@ -187,9 +196,9 @@ TEST(SuperTwistingScalar, EventModeCompletesSecondOrderSlidingWithinTheBound) {
       EXPECT_NE(e.kind, EventKind::kLeaveSecondOrder) << info.name << " at " << e.t;  // |d'| = 1 < k2
     }
     ASSERT_FALSE(std::isnan(entry)) << info.name;
-    RecordProperty(std::string(info.name) + "_entry_s", std::to_string(entry));
-    RecordProperty(std::string(info.name) + "_crossings", std::to_string(crossings));
-    RecordProperty(std::string(info.name) + "_projection", std::to_string(projection));
+    RecordProperty(std::string(info.name) + "_entry_s", sci(entry));
+    RecordProperty(std::string(info.name) + "_crossings", sci(crossings));
+    RecordProperty(std::string(info.name) + "_projection", sci(projection));
     EXPECT_GT(entry, 0.0) << info.name;
     EXPECT_LE(entry, bound) << info.name;
     EXPECT_LT(crossings, 100) << info.name;
@@ -202,15 +211,15 @@ TEST(SuperTwistingScalar, EventModeCompletesSecondOrderSlidingWithinTheBound) {
       const double t = r.output.t[i], x = r.output.state(i)[0], v = r.output.state(i)[1];
       if (t <= entry) continue;
       worst_x = std::max(worst_x, std::abs(x));
-      worst_v = std::max(worst_v, std::abs(v + d(t)) / (opts.rtol * std::abs(v) + opts.atol));
+      worst_v = std::max(worst_v, std::abs(v + d(t)));
       EXPECT_LE(std::abs(r.output_sw[i][0]), 1.0) << info.name << " at " << t;
       // On the set sw = -v_dot / k2 = d' / k2 (v = -d).
       EXPECT_NEAR(r.output_sw[i][0], d.a * d.w * std::cos(d.w * t) / gains.k2, 1e-3) << info.name << " at " << t;
     }
-    RecordProperty(std::string(info.name) + "_max_x", std::to_string(worst_x));
-    RecordProperty(std::string(info.name) + "_max_v_error_in_tolerances", std::to_string(worst_v));
+    RecordProperty(std::string(info.name) + "_max_x", sci(worst_x));
+    RecordProperty(std::string(info.name) + "_max_x_dot", sci(worst_v));
     EXPECT_LE(worst_x, 1e-9) << info.name;
-    EXPECT_LE(worst_v, 10.0) << info.name;
+    EXPECT_LE(worst_v, 1e-9) << info.name;
   }
 }
 
@@ -241,8 +250,8 @@ TEST(SuperTwistingScalar, EventModeWithLevantsGainsTwistsGeometricallyIntoTheSet
     int shrinking = 0;
     for (std::size_t k = 2; k < crossings.size(); ++k)
       shrinking += crossings[k] - crossings[k - 1] < crossings[k - 1] - crossings[k - 2];
-    RecordProperty(std::string(info.name) + "_entry_s", std::to_string(entry));
-    RecordProperty(std::string(info.name) + "_crossings", std::to_string(crossings.size()));
+    RecordProperty(std::string(info.name) + "_entry_s", sci(entry));
+    RecordProperty(std::string(info.name) + "_crossings", sci(crossings.size()));
     EXPECT_GE(shrinking, static_cast<int>(crossings.size()) - 3) << info.name;
     EXPECT_LT(crossings.size(), 100u) << info.name;
     double worst_x = 0.0;
@@ -303,7 +312,7 @@ TEST(SuperTwistingQuadrotor, EventModeCarriesSecondOrderSlidingWithEveryIntegrat
     sc.controller.switching = Switching::kSign;
     sc.controller.switching_mode = SwitchingMode::kEvent;
     sc.integrator = std::string(info.name);
-    RunResult run = simulate(sc);
+    RunResult run = simulate(sc, {.record_steps = true});
     ASSERT_TRUE(run.status.ok()) << info.name << ": " << run.status.text();
     std::array<double, 6> entered{NAN, NAN, NAN, NAN, NAN, NAN};
     for (const SwitchEvent& e : run.events)
@@ -317,8 +326,16 @@ TEST(SuperTwistingQuadrotor, EventModeCarriesSecondOrderSlidingWithEveryIntegrat
       if (run.t[i] >= 10.0)
         for (const int ch : {channel::kPhi, channel::kTheta, channel::kPsi, channel::kZ})
           if (sliding[ch] == 1.0) worst = std::max(worst, std::abs(run.surface(i, static_cast<std::size_t>(ch))));
-    RecordProperty(std::string(info.name) + "_max_S_on_set", std::to_string(worst));
+    RecordProperty(std::string(info.name) + "_max_S_on_set", sci(worst));
     EXPECT_LE(worst, 1e-9) << info.name;
+    // S_dot on the accepted steps, where the channels hold their sets over [10, 20] s.
+    double worst_rate = 0.0;
+    for (std::size_t i = 0; i < run.step_t.size(); ++i)
+      if (run.step_t[i] >= 10.0)
+        for (const int ch : {channel::kPsi, channel::kZ})
+          worst_rate = std::max(worst_rate, std::abs(run.step_surface_rate(i, static_cast<std::size_t>(ch))));
+    RecordProperty(std::string(info.name) + "_max_S_dot_on_set", sci(worst_rate));
+    EXPECT_LE(worst_rate, 1e-9) << info.name;
     EXPECT_EQ(sliding[channel::kPsi], 1.0) << info.name;
     EXPECT_EQ(sliding[channel::kZ], 1.0) << info.name;
     runs.push_back(std::move(run));
@@ -344,8 +361,8 @@ TEST(SuperTwistingQuadrotor, EventModeCarriesSecondOrderSlidingWithEveryIntegrat
   for (std::size_t k = 0; k < runs.size(); ++k) {
     ASSERT_EQ(runs[k].t.size(), runs[0].t.size());
     const double between = distance(runs[k], runs[0], 20.0), early = distance(runs[k], reference, 7.0);
-    RecordProperty("position_difference_to_first_" + std::to_string(k), std::to_string(between));
-    RecordProperty("position_difference_to_tight_0_7s_" + std::to_string(k), std::to_string(early));
+    RecordProperty("position_difference_to_first_" + std::to_string(k), sci(between));
+    RecordProperty("position_difference_to_tight_0_7s_" + std::to_string(k), sci(early));
     EXPECT_LT(between, 1e-3) << k;
     EXPECT_LT(early, 1e-3) << k;
   }

@@ -103,6 +103,19 @@ std::vector<double> SwitchingHooks::switch_values(double t, std::span<const doub
   return moded_.switch_values(t, x);
 }
 
+std::vector<double> SwitchingHooks::recorded_state(double t, std::span<const double> x, std::vector<double>& sw) const {
+  std::vector<double> state(x.begin(), x.end());
+  if (!mode_.any_second_order()) {
+    sw = moded_.switch_values(t, x);
+    return state;
+  }
+  std::vector<double> held;
+  sw = moded_.switch_values(t, x, &held);
+  for (std::size_t j = 0; j < held.size(); ++j)
+    if (mode_.on_second_order_set(j)) state[system_.integral_state(j)] = held[j];
+  return state;
+}
+
 SwitchedRunResult integrate_switched(const SwitchedSystem& system, const Integrator& integrator, double t0,
                                      std::span<const double> x0, double t_end, std::span<const double> output_times,
                                      const SwitchingOptions& options, const StopFunctions* stops,
@@ -116,14 +129,15 @@ SwitchedRunResult integrate_switched(const SwitchedSystem& system, const Integra
   // in effect there.
   const auto deliver = [&](double time, std::span<const double> state, bool step) {
     const auto& observer = observers == nullptr ? nullptr : (step ? &observers->step : &observers->output);
-    const std::vector<double> sw = hooks.switch_values(time, state);
+    std::vector<double> sw;
+    const std::vector<double> recorded = hooks.recorded_state(time, state, sw);
     if (observer != nullptr && *observer) {
-      (*observer)(time, state, sw);
+      (*observer)(time, recorded, sw);
     } else if (step) {
-      out.steps.push(time, state);
+      out.steps.push(time, recorded);
       out.steps_sw.push_back(sw);
     } else {
-      out.output.push(time, state);
+      out.output.push(time, recorded);
       out.output_sw.push_back(sw);
     }
   };

@@ -30,6 +30,9 @@ class SwitchingHooks final : public LoopHooks {
   const SwitchMode& mode() const { return mode_; }
   // The switch values in effect at (t, x): sigma_j, or the sliding channels' equivalent values.
   std::vector<double> switch_values(double t, std::span<const double> x) const;
+  // The state and switch values a run records at (t, x): on a second-order set v_j is the
+  // value u_j the control takes in its place (docs/event_mode.md §10); elsewhere x itself.
+  std::vector<double> recorded_state(double t, std::span<const double> x, std::vector<double>& sw) const;
 
   std::optional<RunStatus> on_start(double t0, std::vector<double>& x) override;
   std::optional<RunStatus> on_root(double t, std::vector<double>& x, std::span<const int> roots_found) override;

@@ -30,7 +30,8 @@ const std::vector<double>& ModedSystem::solve(double t, std::span<const double> 
   if (!(memo_valid_ && t == memo_t_ && std::equal(x.begin(), x.end(), memo_x_.begin(), memo_x_.end()))) {
     memo_sw_.assign(mode_.sigma.begin(), mode_.sigma.end());
     memo_dxdt_.resize(system_.dimension());
-    solve_mode_values(system_, t, x, mode_, memo_sw_, options_, extra_evals_, memo_dxdt_, &warm_);
+    solve_mode_values(system_, t, x, mode_, memo_sw_, options_, extra_evals_, memo_dxdt_, &warm_, nullptr,
+                      mode_.any_second_order() ? &memo_held_ : nullptr);
     memo_valid_ = true;
     memo_t_ = t;
     memo_x_.assign(x.begin(), x.end());
@@ -39,14 +40,18 @@ const std::vector<double>& ModedSystem::solve(double t, std::span<const double> 
   return memo_sw_;
 }
 
-std::vector<double> ModedSystem::switch_values(double t, std::span<const double> x) const {
+std::vector<double> ModedSystem::switch_values(double t, std::span<const double> x, std::vector<double>* held) const {
   if (!any_sliding_) return mode_.fixed_switch_values();
-  if (memo_valid_ && t == memo_t_ && std::equal(x.begin(), x.end(), memo_x_.begin(), memo_x_.end())) return memo_sw_;
+  if (memo_valid_ && t == memo_t_ && std::equal(x.begin(), x.end(), memo_x_.begin(), memo_x_.end())) {
+    if (held != nullptr) *held = memo_held_;
+    return memo_sw_;
+  }
   std::vector<double> sw = mode_.fixed_switch_values();
   // A sample lies within the last accepted step: the integration's last solves (at that
   // step's stages and end) predict its values better than the previous sample does.
   if (!warm_.channels.empty()) warm_samples_ = warm_;
-  solve_mode_values(system_, t, x, mode_, sw, options_, extra_evals_, {}, &warm_samples_);
+  solve_mode_values(system_, t, x, mode_, sw, options_, extra_evals_, {}, &warm_samples_, nullptr,
+                    mode_.any_second_order() ? held : nullptr);
   return sw;
 }
 

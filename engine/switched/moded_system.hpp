@@ -39,7 +39,9 @@ class ModedSystem final : public OdeSystem {
   // The switch values in effect at (t, x): sigma_j, or the equivalent value. For the
   // recorded samples: it leaves the state that rhs() and roots() share untouched, so that
   // sampling outputs during an integration does not change it.
-  std::vector<double> switch_values(double t, std::span<const double> x) const;
+  // With `held`, for channels on their second-order sets (docs/event_mode.md §10), the
+  // value u_j that stands for v_j there (others: unchanged).
+  std::vector<double> switch_values(double t, std::span<const double> x, std::vector<double>* held = nullptr) const;
   const SwitchMode& mode() const { return mode_; }
   // Another mode, for the integration that restarts at an event: the system then behaves
   // as one newly made in it (nothing of the previous solves is kept), but that
@@ -62,7 +64,7 @@ class ModedSystem final : public OdeSystem {
   // The last point solved (bitwise) with its switch values and f.
   mutable bool memo_valid_ = false;
   mutable double memo_t_ = 0.0;
-  mutable std::vector<double> memo_x_, memo_sw_, memo_dxdt_;
+  mutable std::vector<double> memo_x_, memo_sw_, memo_dxdt_, memo_held_;
   mutable EquivalentValueWarmStart warm_;  // the last solve's values and Jacobian
   mutable EquivalentValueWarmStart warm_samples_;  // switch_values(): a copy of warm_, then its own
   mutable std::vector<double> fixed_sw_;   // sigma as doubles, without sliding channels
