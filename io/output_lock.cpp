@@ -40,10 +40,18 @@ struct OutputLock::Held {
 
 namespace {
 
+// The holder's pid, as it wrote it into the lock file. It writes it just after taking the
+// lock: a writer that finds the lock held in between reads an empty file, and waits for the
+// pid up to 0.1 s (two sweeps started together named the holder "?" about one time in three).
 std::string holder_of(int fd) {
-  char buffer[32] = {};
-  const ssize_t n = ::pread(fd, buffer, sizeof buffer - 1, 0);
-  std::string pid = n > 0 ? std::string(buffer, static_cast<std::size_t>(n)) : std::string();
+  std::string pid;
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    char buffer[32] = {};
+    const ssize_t n = ::pread(fd, buffer, sizeof buffer - 1, 0);
+    pid = n > 0 ? std::string(buffer, static_cast<std::size_t>(n)) : std::string();
+    if (!pid.empty() && pid.back() == '\n') break;  // written whole
+    ::usleep(1000);
+  }
   while (!pid.empty() && (pid.back() == '\n' || pid.back() == ' ')) pid.pop_back();
   return pid;
 }
