@@ -238,12 +238,10 @@ double FilippovRules::rate_with(double t, std::span<const double> x, const Switc
   return rates[j];
 }
 
-double FilippovRules::second_order_value(double t, std::span<const double> x, const SwitchMode& mode, std::size_t j,
-                                         double& authority, bool& converged) {
-  std::vector<double> sw = mode.fixed_switch_values(), gains;
-  converged = solve_mode_values(sys_, t, x, mode, sw, opt_, evals, {}, nullptr, &gains);
-  authority = gains[j];
-  return sw[j];
+bool FilippovRules::second_order_values(double t, std::span<const double> x, const SwitchMode& mode,
+                                        std::vector<double>& values, std::vector<double>& authority) {
+  values = mode.fixed_switch_values();
+  return solve_mode_values(sys_, t, x, mode, values, opt_, evals, {}, nullptr, &authority);
 }
 
 bool FilippovRules::enter_second_order(double t, std::vector<double>& x, SwitchMode& mode, std::size_t j,
@@ -256,20 +254,15 @@ bool FilippovRules::enter_second_order(double t, std::vector<double>& x, SwitchM
   std::vector<double> projected = x;
   const double size = project_onto_second_order_set(sys_, t, projected, trial, j, opt_, evals);
   if (!std::isfinite(size)) return false;
-  double authority = 0.0;
-  bool converged = false;
-  const double value = second_order_value(t, projected, trial, j, authority, converged);
+  std::vector<double> values, authority;
+  const bool converged = second_order_values(t, projected, trial, values, authority);
   // The integral must move S_dot_j at once (x and y of the quadrotor: through the attitude
   // loop only, so no) and the switch value that holds the set must lie within its range.
-  if (!converged || !(std::abs(authority) > opt_.min_switch_authority) || !(sys_.integral_gain(j) > 0.0) ||
-      !(std::abs(value) < 1.0))
+  if (!converged || !(std::abs(authority[j]) > opt_.min_switch_authority) || !(sys_.integral_gain(j) > 0.0) ||
+      !(std::abs(values[j]) < 1.0))
     return false;
-  for (std::size_t k = 0; k < trial.sliding.size(); ++k) {  // those already on their sets stay within theirs
-    if (k == j || !trial.on_second_order_set(k)) continue;
-    double a = 0.0;
-    bool ok = false;
-    if (!(std::abs(second_order_value(t, projected, trial, k, a, ok)) < 1.0 + opt_.exit_tolerance)) return false;
-  }
+  for (std::size_t k = 0; k < trial.sliding.size(); ++k)  // those already on their sets stay within theirs
+    if (k != j && trial.on_second_order_set(k) && !(std::abs(values[k]) < 1.0 + opt_.exit_tolerance)) return false;
   x = projected;
   mode = trial;
   events.push_back({t, static_cast<int>(j), EventKind::kEnterSecondOrder, size});
@@ -278,9 +271,13 @@ bool FilippovRules::enter_second_order(double t, std::vector<double>& x, SwitchM
 
 void FilippovRules::leave_second_order(double t, std::span<const double> x, SwitchMode& mode, std::size_t j,
                                        std::vector<SwitchEvent>& events) {
-  std::vector<double> sw = mode.fixed_switch_values(), gains;
-  solve_mode_values(sys_, t, x, mode, sw, opt_, evals, {}, nullptr, &gains);
-  const double value = sw[j];
+  std::vector<double> values, authority;
+  second_order_values(t, x, mode, values, authority);
+  leave_second_order(t, mode, j, values[j], authority[j], events);
+}
+
+void FilippovRules::leave_second_order(double t, SwitchMode& mode, std::size_t j, double value, double authority,
+                                       std::vector<SwitchEvent>& events) {
   mode.sliding[j] = false;
   mode.second_order[j] = false;
   // The control takes the integral v_j again in place of u_j, which v_j has followed within
@@ -290,7 +287,7 @@ void FilippovRules::leave_second_order(double t, std::span<const double> x, Swit
   // schemes' tau -> 0 limit by 7.7e-3 m instead of 3.8e-5 m.
   // With sw_j held at the bound beyond which its value went, v_j changes slower than u_j
   // would: S_dot_j = dS_dot/du (v_j - u_j) takes the sign of value * dS_dot/du.
-  mode.sigma[j] = value * gains[j] > 0.0 ? +1 : -1;
+  mode.sigma[j] = value * authority > 0.0 ? +1 : -1;
   events.push_back({t, static_cast<int>(j), EventKind::kLeaveSecondOrder});
 }
 
@@ -350,15 +347,16 @@ bool FilippovRules::keeps_sliding(double t, std::span<const double> x, const Swi
 
 void FilippovRules::check_sliding(double t, std::span<const double> x, SwitchMode& mode,
                                   std::vector<SwitchEvent>& events) {
+  std::vector<double> values, authority;  // of the channels on their second-order sets
   for (int pass = 0; pass < 8; ++pass) {
     bool changed = false;
+    // One solve gives every channel's value; the pass ends at the first change of mode.
+    if (mode.any_second_order()) second_order_values(t, x, mode, values, authority);
     for (std::size_t j = 0; j < mode.sliding.size() && !changed; ++j) {
       double up = 0.0, down = 0.0;
       if (mode.on_second_order_set(j)) {
-        double authority = 0.0;
-        bool converged = false;
-        if (!(std::abs(second_order_value(t, x, mode, j, authority, converged)) < 1.0 + opt_.exit_tolerance)) {
-          leave_second_order(t, x, mode, j, events);
+        if (!(std::abs(values[j]) < 1.0 + opt_.exit_tolerance)) {
+          leave_second_order(t, mode, j, values[j], authority[j], events);
           changed = true;
         }
       } else if (mode.sliding[j] && !keeps_sliding(t, x, mode, j, up, down)) {

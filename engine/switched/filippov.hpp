@@ -78,13 +78,16 @@ class FilippovRules {
   bool enter_second_order(double t, std::vector<double>& x, SwitchMode& mode, std::size_t j,
                           std::vector<SwitchEvent>& events);
   // Channel j leaves its second-order set, to the side its switch value, held at the bound,
-  // pushes S.
+  // pushes S; from (t, x), or from its value and authority solved there.
   void leave_second_order(double t, std::span<const double> x, SwitchMode& mode, std::size_t j,
                           std::vector<SwitchEvent>& events);
-  // The switch value that holds channel j on its second-order set in `mode`, from a full
-  // solve at (t, x), with its authority dS_ddot_j/dsw_j.
-  double second_order_value(double t, std::span<const double> x, const SwitchMode& mode, std::size_t j,
-                            double& authority, bool& converged);
+  void leave_second_order(double t, SwitchMode& mode, std::size_t j, double value, double authority,
+                          std::vector<SwitchEvent>& events);
+  // The switch values that hold the channels of `mode` on their sets, per channel, from one
+  // full solve at (t, x), with each channel's authority dS_dot_j/du_j (solve_mode_values).
+  // Returns whether the solve converged.
+  bool second_order_values(double t, std::span<const double> x, const SwitchMode& mode, std::vector<double>& values,
+                           std::vector<double>& authority);
 
   // Channel j (switching) restarts at S_now: its root function starts at
   // restart_offset above zero.

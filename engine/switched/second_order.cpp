@@ -44,8 +44,6 @@ class OnSetResidual {
     for (std::size_t k = 0; k < idx_.size(); ++k) r[k] = rates_[idx_[k]];
   }
   const std::vector<double>& f() const { return f_; }
-  const std::vector<double>& switch_values() const { return sw_; }
-  const std::vector<bool>& flags() const { return on_set_; }
 
  private:
   const SwitchedSystem& sys_;
@@ -54,6 +52,11 @@ class OnSetResidual {
   std::vector<double> sw_, rates_, f_, xs_;
   std::vector<bool> on_set_;
 };
+
+// The integrator's tolerance on component i at x: rtol |x_i| + atol_i.
+double weight_of(const SwitchingOptions& opt, std::span<const double> x, std::size_t i) {
+  return opt.rtol * std::abs(x[i]) + (opt.atol.size() == x.size() ? opt.atol[i] : opt.atol.front());
+}
 
 }  // namespace
 
@@ -150,6 +153,10 @@ bool solve_mode_values(const SwitchedSystem& sys, double t, std::span<const doub
   for (const int j : idx)
     if (!residual.on_set(j)) sw[j] = z[j];
   if (held != nullptr) held->assign(z.begin(), z.end());
+  if (!mode.any_second_order()) {  // first-order channels only: no u_j
+    if (!dxdt.empty()) std::copy(f.begin(), f.end(), dxdt.begin());
+    return converged;
+  }
   // u_j_dot: u at t +- d along f, each one Newton step from z with H (S_dot is affine in
   // u, and off the solution by d S_ddot there).
   const double d = opt.second_order_delta, tp = t + d, tm = t - d;
@@ -201,16 +208,16 @@ double project_onto_second_order_set(const SwitchedSystem& sys, double t, std::v
   };
   const std::vector<double> x0 = x;
   Eigen::VectorXd weight(n);
-  for (std::size_t i = 0; i < n; ++i)
-    weight[i] = opt.rtol * std::abs(x0[i]) + (opt.atol.size() == n ? opt.atol[i] : opt.atol.front());
+  for (std::size_t i = 0; i < n; ++i) weight[static_cast<Eigen::Index>(i)] = weight_of(opt, x0, i);
   Eigen::VectorXd c(c_count), cp(c_count);
   constraints(x0, c);
-  // The channels already on their sets keep their (S, S_dot), within the drift the
-  // constraint stabilisation damps; the one entering goes to (0, 0).
+  // The channels already on their sets keep their (S, S_dot); the one entering goes to
+  // (0, 0).
   const Eigen::VectorXd kept = c;
   const auto offset = [&](Eigen::VectorXd& values) {
     for (std::size_t k = 0; k < on.size(); ++k)
-      if (static_cast<std::size_t>(on[k]) != entering) values.segment(2 * static_cast<Eigen::Index>(k), 2) -= kept.segment(2 * static_cast<Eigen::Index>(k), 2);
+      if (static_cast<std::size_t>(on[k]) != entering)
+        values.segment(2 * static_cast<Eigen::Index>(k), 2) -= kept.segment(2 * static_cast<Eigen::Index>(k), 2);
   };
   offset(c);
   Eigen::MatrixXd G(c_count, n);
@@ -230,8 +237,8 @@ double project_onto_second_order_set(const SwitchedSystem& sys, double t, std::v
   if (lu.rank() < c_count) return std::numeric_limits<double>::infinity();
   std::vector<double> y = x0;
   double norm = c.lpNorm<Eigen::Infinity>();
-  // Met where |S|, |S_dot| are a thousandth of the 1e-9 the set is held to (§6), or as far
-  // as round-off lets the iteration go.
+  // Met where |S|, |S_dot| are a thousandth of the 1e-9 the set is held to
+  // (docs/event_mode.md §10).
   const double target = 1e-12 * (1.0 + norm);
   for (int iter = 0; iter < 40 && norm > target; ++iter) {
     const Eigen::VectorXd dx = -GW2.transpose() * lu.solve(c);
@@ -247,22 +254,11 @@ double project_onto_second_order_set(const SwitchedSystem& sys, double t, std::v
   }
   if (!(norm <= target)) return std::numeric_limits<double>::infinity();
   double size = 0.0;
-  for (std::size_t i = 0; i < n; ++i) size = std::max(size, std::abs(y[i] - x0[i]) / weight[static_cast<Eigen::Index>(i)]);
+  for (std::size_t i = 0; i < n; ++i)
+    size = std::max(size, std::abs(y[i] - x0[i]) / weight[static_cast<Eigen::Index>(i)]);
   x = y;
   return size;
 }
-
-}  // namespace quadsim
-
-namespace quadsim {
-
-namespace {
-
-double weight_of(const SwitchingOptions& opt, std::span<const double> x, std::size_t i) {
-  return opt.rtol * std::abs(x[i]) + (opt.atol.size() == x.size() ? opt.atol[i] : opt.atol.front());
-}
-
-}  // namespace
 
 SecondOrderApproach second_order_approach(const SwitchedSystem& sys, double t, std::span<const double> x,
                                           const SwitchMode& mode, std::size_t j, const SwitchingOptions& opt,
