@@ -2,30 +2,23 @@
 // |d'| <= L, with a known answer (finite-time convergence within the bound of the
 // majorant-curve argument, and v -> -d), Levant's gain rule, the quadrotor's v states, and
 // event mode carrying the law through its second-order sliding set.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <array>
 #include <cmath>
-#include <cstdio>
 #include <string>
 
+#include "quadsim/analysis/metrics.hpp"
 #include "quadsim/controllers/backstepping_smc.hpp"
 #include "quadsim/engine/closed_loop.hpp"
 #include "quadsim/engine/sampled/sample_driver.hpp"
 #include "quadsim/engine/simulation.hpp"
-#include "quadsim/analysis/metrics.hpp"
 #include "quadsim/engine/switched/event_driver.hpp"
 #include "quadsim/integrators/registry.hpp"
 
 namespace quadsim {
 namespace {
-
-// A recorded figure in scientific notation (std::to_string would print 1e-12 as 0.000000).
-std::string sci(double v) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.3e", v);
-  return text;
-}
 
 // d(t) = d0 + a sin(w t): |d'| <= a w = L.
 struct Disturbance {
@@ -196,9 +189,9 @@ TEST(SuperTwistingScalar, EventModeCompletesSecondOrderSlidingWithinTheBound) {
       EXPECT_NE(e.kind, EventKind::kLeaveSecondOrder) << info.name << " at " << e.t;  // |d'| = 1 < k2
     }
     ASSERT_FALSE(std::isnan(entry)) << info.name;
-    RecordProperty(std::string(info.name) + "_entry_s", sci(entry));
-    RecordProperty(std::string(info.name) + "_crossings", sci(crossings));
-    RecordProperty(std::string(info.name) + "_projection", sci(projection));
+    RecordProperty(std::string(info.name) + "_entry_s", fmt::format("{:.3e}", entry));
+    RecordProperty(std::string(info.name) + "_crossings", std::to_string(crossings));
+    RecordProperty(std::string(info.name) + "_projection", fmt::format("{:.3e}", projection));
     EXPECT_GT(entry, 0.0) << info.name;
     EXPECT_LE(entry, bound) << info.name;
     EXPECT_LT(crossings, 100) << info.name;
@@ -216,8 +209,8 @@ TEST(SuperTwistingScalar, EventModeCompletesSecondOrderSlidingWithinTheBound) {
       // On the set sw = -v_dot / k2 = d' / k2 (v = -d).
       EXPECT_NEAR(r.output_sw[i][0], d.a * d.w * std::cos(d.w * t) / gains.k2, 1e-3) << info.name << " at " << t;
     }
-    RecordProperty(std::string(info.name) + "_max_x", sci(worst_x));
-    RecordProperty(std::string(info.name) + "_max_x_dot", sci(worst_v));
+    RecordProperty(std::string(info.name) + "_max_x", fmt::format("{:.3e}", worst_x));
+    RecordProperty(std::string(info.name) + "_max_x_dot", fmt::format("{:.3e}", worst_v));
     EXPECT_LE(worst_x, 1e-9) << info.name;
     EXPECT_LE(worst_v, 1e-9) << info.name;
   }
@@ -250,8 +243,8 @@ TEST(SuperTwistingScalar, EventModeWithLevantsGainsTwistsGeometricallyIntoTheSet
     int shrinking = 0;
     for (std::size_t k = 2; k < crossings.size(); ++k)
       shrinking += crossings[k] - crossings[k - 1] < crossings[k - 1] - crossings[k - 2];
-    RecordProperty(std::string(info.name) + "_entry_s", sci(entry));
-    RecordProperty(std::string(info.name) + "_crossings", sci(crossings.size()));
+    RecordProperty(std::string(info.name) + "_entry_s", fmt::format("{:.3e}", entry));
+    RecordProperty(std::string(info.name) + "_crossings", std::to_string(crossings.size()));
     EXPECT_GE(shrinking, static_cast<int>(crossings.size()) - 3) << info.name;
     EXPECT_LT(crossings.size(), 100u) << info.name;
     double worst_x = 0.0;
@@ -326,7 +319,7 @@ TEST(SuperTwistingQuadrotor, EventModeCarriesSecondOrderSlidingWithEveryIntegrat
       if (run.t[i] >= 10.0)
         for (const int ch : {channel::kPhi, channel::kTheta, channel::kPsi, channel::kZ})
           if (sliding[ch] == 1.0) worst = std::max(worst, std::abs(run.surface(i, static_cast<std::size_t>(ch))));
-    RecordProperty(std::string(info.name) + "_max_S_on_set", sci(worst));
+    RecordProperty(std::string(info.name) + "_max_S_on_set", fmt::format("{:.3e}", worst));
     EXPECT_LE(worst, 1e-9) << info.name;
     // S_dot on the accepted steps, where the channels hold their sets over [10, 20] s.
     double worst_rate = 0.0;
@@ -334,7 +327,7 @@ TEST(SuperTwistingQuadrotor, EventModeCarriesSecondOrderSlidingWithEveryIntegrat
       if (run.step_t[i] >= 10.0)
         for (const int ch : {channel::kPsi, channel::kZ})
           worst_rate = std::max(worst_rate, std::abs(run.step_surface_rate(i, static_cast<std::size_t>(ch))));
-    RecordProperty(std::string(info.name) + "_max_S_dot_on_set", sci(worst_rate));
+    RecordProperty(std::string(info.name) + "_max_S_dot_on_set", fmt::format("{:.3e}", worst_rate));
     EXPECT_LE(worst_rate, 1e-9) << info.name;
     EXPECT_EQ(sliding[channel::kPsi], 1.0) << info.name;
     EXPECT_EQ(sliding[channel::kZ], 1.0) << info.name;
@@ -361,8 +354,8 @@ TEST(SuperTwistingQuadrotor, EventModeCarriesSecondOrderSlidingWithEveryIntegrat
   for (std::size_t k = 0; k < runs.size(); ++k) {
     ASSERT_EQ(runs[k].t.size(), runs[0].t.size());
     const double between = distance(runs[k], runs[0], 20.0), early = distance(runs[k], reference, 7.0);
-    RecordProperty("position_difference_to_first_" + std::to_string(k), sci(between));
-    RecordProperty("position_difference_to_tight_0_7s_" + std::to_string(k), sci(early));
+    RecordProperty("position_difference_to_first_" + std::to_string(k), fmt::format("{:.3e}", between));
+    RecordProperty("position_difference_to_tight_0_7s_" + std::to_string(k), fmt::format("{:.3e}", early));
     EXPECT_LT(between, 1e-3) << k;
     EXPECT_LT(early, 1e-3) << k;
   }
